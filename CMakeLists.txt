@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(centridem VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(CENTRIDEM_NATIVE "Tune for this machine's CPU (-march=native); off for portable builds" OFF)
+option(CENTRIDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CENTRIDEM_BUILD_BENCH "Build the Google Benchmark targets" ON)
+
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+# The build's version and git commit, regenerated at every build so the commit is never stale.
+add_custom_target(centridem_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/centridem/version.hpp
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/centridem/version.hpp)
+
+file(GLOB_RECURSE CENTRIDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/centridem/*.cpp)
+add_library(centridem_lib STATIC ${CENTRIDEM_SOURCES})
+add_dependencies(centridem_lib centridem_version)
+target_include_directories(centridem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic)
+target_compile_definitions(centridem_lib PUBLIC CENTRIDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(CENTRIDEM_NATIVE)
+  target_compile_options(centridem_lib PUBLIC -march=native)
+endif()
+target_link_libraries(centridem_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenMP::OpenMP_CXX)
+
+add_executable(centridem app/main.cpp)
+target_link_libraries(centridem PRIVATE centridem_lib CLI11::CLI11)
+set_target_properties(centridem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(CENTRIDEM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB CENTRIDEM_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+  add_executable(centridem_tests ${CENTRIDEM_TESTS})
+  target_link_libraries(centridem_tests PRIVATE centridem_lib GTest::gtest GTest::gtest_main)
+  target_compile_definitions(centridem_tests PRIVATE CENTRIDEM_EXE="$<TARGET_FILE:centridem>")
+  add_dependencies(centridem_tests centridem)
+  include(GoogleTest)
+  gtest_discover_tests(centridem_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(CENTRIDEM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB CENTRIDEM_BENCHES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+  foreach(src ${CENTRIDEM_BENCHES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE centridem_lib benchmark::benchmark)
+  endforeach()
+endif()
