@@ -1,0 +1,54 @@
+#pragma once
+// The one loop that owns the time step (PHYSICS.md section 3): half kick, half Coriolis
+// rotation, drift and periodic wrap, half rotation, forces at the new positions, half kick.
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+#include "centridem/engine/system.hpp"
+#include "centridem/neighbor/neighbor_list.hpp"
+
+namespace centridem {
+
+struct ContactSample {
+  static constexpr std::size_t wall = std::numeric_limits<std::size_t>::max() - 1;
+  static constexpr std::size_t base_wall = std::numeric_limits<std::size_t>::max();
+  std::size_t i, j;  // j: the partner particle, or `wall` / `base_wall` for a plane wall
+  Vec3 branch;       // x_j - x_i (minimum image), or twice the centre-to-plane vector for a wall
+  Vec3 force_on_i;
+};
+
+class Engine {
+ public:
+  Engine(System& system, double skin);
+
+  // Computes the forces of the current state; called by the constructor and whenever the
+  // state was changed from outside (particles added, velocities reset, field switched).
+  void refresh();
+  void step();
+  void run(long long steps);
+
+  System& system() { return sys_; }
+  const System& system() const { return sys_; }
+  const NeighborList& neighbors() const { return neighbors_; }
+
+  // Total force (N) that the flowing particles exert on the base (fixed particles and the
+  // walls marked is_base), from the last force computation.
+  Vec3 base_force() const { return base_force_; }
+  std::size_t contact_count() const { return contact_count_; }
+  // The contacts of the current state, each pair once, for stress measurements.
+  std::vector<ContactSample> contacts() const;
+
+ private:
+  void compute_forces();
+  void half_kick();
+  void rotate_half();
+  void drift();
+
+  System& sys_;
+  NeighborList neighbors_;
+  Vec3 base_force_{};
+  std::size_t contact_count_ = 0;
+};
+
+}  // namespace centridem

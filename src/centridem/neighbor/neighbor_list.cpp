@@ -1,0 +1,124 @@
+#include "centridem/neighbor/neighbor_list.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace centridem {
+
+bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
+  if (x0_.size() != p.size()) return true;
+  const double limit2 = 0.25 * skin_ * skin_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    const Vec3 d = box.minimum_image(Vec3{p.x[i] - x0_[i], p.y[i] - y0_[i], p.z[i] - z0_[i]});
+    if (norm2(d) > limit2) return true;
+  }
+  return false;
+}
+
+void NeighborList::build(const Particles& p, const Box& box) {
+  const double r_max = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
+  const double cutoff = 2.0 * r_max + skin_;
+  const Vec3 L = box.length();
+  // A periodic direction needs at least three cells, or the 27-cell stencil would visit
+  // the same neighbour cell twice; such small boxes fall back to the all-pairs search.
+  bool cells_ok = true;
+  for (int d = 0; d < 3; ++d) {
+    const double len = d == 0 ? L.x : d == 1 ? L.y : L.z;
+    if (box.periodic[d] && std::floor(len / cutoff) < 3) cells_ok = false;
+  }
+  if (cells_ok && p.size() > 64) {
+    build_cells(p, box, cutoff);
+  } else {
+    build_all_pairs(p, box);
+  }
+  x0_ = p.x;
+  y0_ = p.y;
+  z0_ = p.z;
+  ++builds_;
+}
+
+void NeighborList::build_all_pairs(const Particles& p, const Box& box) {
+  const std::size_t n = p.size();
+  offsets_.assign(n + 1, 0);
+  partners_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    offsets_[i] = static_cast<std::uint32_t>(partners_.size());
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (p.fixed[i] && p.fixed[j]) continue;
+      const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
+      const double reach = p.radius[i] + p.radius[j] + skin_;
+      if (norm2(d) < reach * reach) partners_.push_back(static_cast<std::uint32_t>(j));
+    }
+  }
+  offsets_[n] = static_cast<std::uint32_t>(partners_.size());
+}
+
+void NeighborList::build_cells(const Particles& p, const Box& box, double cutoff) {
+  const std::size_t n = p.size();
+  const Vec3 L = box.length();
+  const std::array<double, 3> len{L.x, L.y, L.z};
+  const std::array<double, 3> lo{box.lo.x, box.lo.y, box.lo.z};
+  std::array<int, 3> cells{};
+  std::array<double, 3> inv_cell{};
+  for (int d = 0; d < 3; ++d) {
+    cells[d] = std::max(1, static_cast<int>(std::floor(len[d] / cutoff)));
+    inv_cell[d] = cells[d] / len[d];
+  }
+  auto cell_coord = [&](double v, int d) {
+    // Positions outside a bounded direction (a particle pressed into a wall) go to the edge cell.
+    const int c = static_cast<int>(std::floor((v - lo[d]) * inv_cell[d]));
+    return std::clamp(c, 0, cells[d] - 1);
+  };
+  const std::size_t n_cells = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
+  std::vector<std::uint32_t> cell_of(n), cell_start(n_cells + 1, 0), cell_members(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int cx = cell_coord(p.x[i], 0), cy = cell_coord(p.y[i], 1), cz = cell_coord(p.z[i], 2);
+    cell_of[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(cz) * cells[1] + cy) * cells[0] + cx);
+    ++cell_start[cell_of[i] + 1];
+  }
+  for (std::size_t c = 0; c < n_cells; ++c) cell_start[c + 1] += cell_start[c];
+  {
+    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  offsets_.assign(n + 1, 0);
+  partners_.clear();
+  std::vector<std::uint32_t> found;
+  for (std::size_t i = 0; i < n; ++i) {
+    offsets_[i] = static_cast<std::uint32_t>(partners_.size());
+    const std::uint32_t c = cell_of[i];
+    const int cx = static_cast<int>(c % cells[0]);
+    const int cy = static_cast<int>((c / cells[0]) % cells[1]);
+    const int cz = static_cast<int>(c / (static_cast<std::size_t>(cells[0]) * cells[1]));
+    found.clear();
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          std::array<int, 3> nc{cx + dx, cy + dy, cz + dz};
+          bool inside = true;
+          for (int d = 0; d < 3; ++d) {
+            if (nc[d] >= 0 && nc[d] < cells[d]) continue;
+            if (box.periodic[d]) nc[d] = (nc[d] + cells[d]) % cells[d];
+            else inside = false;
+          }
+          if (!inside) continue;
+          const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
+          for (std::uint32_t k = cell_start[nb]; k < cell_start[nb + 1]; ++k) {
+            const std::uint32_t j = cell_members[k];
+            if (j <= i || (p.fixed[i] && p.fixed[j])) continue;
+            const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
+            const double reach = p.radius[i] + p.radius[j] + skin_;
+            if (norm2(d) < reach * reach) found.push_back(j);
+          }
+        }
+    // Sorted partners make the force summation order independent of the cell layout.
+    std::sort(found.begin(), found.end());
+    partners_.insert(partners_.end(), found.begin(), found.end());
+  }
+  offsets_[n] = static_cast<std::uint32_t>(partners_.size());
+}
+
+}  // namespace centridem

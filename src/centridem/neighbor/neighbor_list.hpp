@@ -1,0 +1,38 @@
+#pragma once
+// Verlet neighbour list built from a cell grid: a half list (each pair once, j > i) of all
+// pairs closer than r_i + r_j + skin, valid until some particle has moved more than half
+// the skin since the build. Pairs of two fixed particles are left out: they never interact.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "centridem/core/box.hpp"
+#include "centridem/core/particles.hpp"
+
+namespace centridem {
+
+class NeighborList {
+ public:
+  explicit NeighborList(double skin) : skin_(skin) {}
+
+  bool needs_rebuild(const Particles&, const Box&) const;
+  void build(const Particles&, const Box&);
+
+  double skin() const { return skin_; }
+  std::size_t builds() const { return builds_; }
+  std::size_t pair_count() const { return partners_.size(); }
+  // Partners of i: partners()[offsets()[i] .. offsets()[i+1]).
+  const std::vector<std::uint32_t>& offsets() const { return offsets_; }
+  const std::vector<std::uint32_t>& partners() const { return partners_; }
+
+ private:
+  void build_cells(const Particles&, const Box&, double cutoff);
+  void build_all_pairs(const Particles&, const Box&);
+
+  double skin_;
+  std::size_t builds_ = 0;
+  std::vector<std::uint32_t> offsets_, partners_;
+  std::vector<double> x0_, y0_, z0_;  // positions at the last build
+};
+
+}  // namespace centridem

@@ -1,0 +1,108 @@
+// The neighbour list finds exactly the contacts an all-pairs search finds, across every
+// periodic face and corner, and a dense periodic packing conserves momentum.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+#include <utility>
+
+#include "centridem/engine/engine.hpp"
+#include "helpers.hpp"
+
+using namespace centridem;
+using centridem::testing::density;
+using centridem::testing::diameter;
+
+namespace {
+
+// A random dense arrangement (overlaps allowed) in a box periodic in x and z with walls in
+// y, or periodic in all three directions; particles sit on every face and corner.
+System random_packing(unsigned seed, bool periodic_y, int count) {
+  System s = centridem::testing::open_system();
+  s.box.lo = {0, 0, 0};
+  s.box.hi = {8 * diameter, 6 * diameter, 5 * diameter};
+  s.box.periodic = {true, periodic_y, true};
+  if (!periodic_y) {
+    s.walls.push_back({{0, 0, 0}, {0, 1, 0}, true});
+    s.walls.push_back({s.box.hi, {0, -1, 0}});
+  }
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(0, s.box.hi.x), uy(0, s.box.hi.y), uz(0, s.box.hi.z),
+      ur(0.45 * diameter, 0.55 * diameter), uv(-0.05, 0.05);
+  for (int i = 0; i < count; ++i) {
+    // Every eighth particle sits on a face or corner of the box.
+    Vec3 p{ux(rng), uy(rng), uz(rng)};
+    if (i % 8 == 0) p.x = 0;
+    if (i % 16 == 0) p.z = s.box.hi.z * (1 - 1e-12);
+    s.particles.add(p, ur(rng), density, i % 13 == 0);
+    if (i % 13 != 0) s.particles.set_velocity(i, {uv(rng), uv(rng), uv(rng)});
+  }
+  s.dt = 2e-7;
+  return s;
+}
+
+std::set<std::pair<std::size_t, std::size_t>> brute_force_contacts(const System& s) {
+  std::set<std::pair<std::size_t, std::size_t>> out;
+  const Particles& p = s.particles;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (p.fixed[i] && p.fixed[j]) continue;
+      const double d = norm(s.box.minimum_image(p.position(j) - p.position(i)));
+      if (d < p.radius[i] + p.radius[j]) out.insert({i, j});
+    }
+  return out;
+}
+
+std::set<std::pair<std::size_t, std::size_t>> engine_contacts(const Engine& e) {
+  std::set<std::pair<std::size_t, std::size_t>> out;
+  for (const auto& c : e.contacts())
+    if (c.j < ContactSample::wall) out.insert({c.i, c.j});
+  return out;
+}
+
+}  // namespace
+
+TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    System s = random_packing(seed, false, 300);
+    Engine engine(s, 0.1 * diameter);
+    std::size_t checks = 0;
+    for (int block = 0; block < 20; ++block) {
+      engine.run(100);
+      const auto expected = brute_force_contacts(s);
+      ASSERT_EQ(engine_contacts(engine), expected) << "seed " << seed << " block " << block;
+      checks += expected.size();
+    }
+    EXPECT_GT(engine.neighbors().builds(), 5u) << "the test must cross many rebuilds";
+    EXPECT_GT(checks, 1000u);
+  }
+}
+
+TEST(NeighborList, CellSearchAgreesWithAllPairsInFullyPeriodicBox) {
+  System s = random_packing(7, true, 400);
+  Engine engine(s, 0.2 * diameter);
+  engine.run(500);
+  EXPECT_EQ(engine_contacts(engine), brute_force_contacts(s));
+}
+
+TEST(Conservation, DensePeriodicPackingKeepsTotalMomentum) {
+  System s = random_packing(11, true, 400);
+  for (std::size_t i = 0; i < s.particles.size(); ++i) {  // all free here
+    s.particles.fixed[i] = 0;
+    s.particles.inv_mass[i] = 1.0 / s.particles.mass[i];
+    s.particles.inv_inertia[i] = 1.0 / sphere_inertia(s.particles.mass[i], s.particles.radius[i]);
+    s.particles.set_velocity(i, {0.05 * std::sin(i * 1.0), 0.05 * std::cos(i * 2.0), 0.03 * std::sin(i * 3.0)});
+  }
+  auto momentum = [&] {
+    Vec3 P{};
+    for (std::size_t i = 0; i < s.particles.size(); ++i) P += s.particles.mass[i] * s.particles.velocity(i);
+    return P;
+  };
+  double scale = 0.0;  // sum of |m v|: the size that round-off is measured against
+  for (std::size_t i = 0; i < s.particles.size(); ++i) scale += s.particles.mass[i] * norm(s.particles.velocity(i));
+  const Vec3 P0 = momentum();
+  Engine engine(s, 0.1 * diameter);
+  engine.run(10000);
+  EXPECT_GT(engine.contact_count(), 100u);
+  EXPECT_LT(norm(momentum() - P0), 1e-12 * scale);
+}
