@@ -1,0 +1,457 @@
+#include "centridem/io/case.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "centridem/contact/contact_law.hpp"
+#include "centridem/core/particles.hpp"
+
+namespace centridem::io {
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+enum class Kind { real, integer, text, boolean, vec3 };
+
+struct Bound {
+  double lo = -inf, hi = inf;
+  bool lo_open = false, hi_open = false;
+  bool contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  std::string describe() const {
+    auto num = [](double v) { return fmt::format("{:g}", v); };
+    if (lo == -inf && hi == inf) return "any";
+    if (hi == inf) return fmt::format("{} {}", lo_open ? ">" : ">=", num(lo));
+    if (lo == -inf) return fmt::format("{} {}", hi_open ? "<" : "<=", num(hi));
+    return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", num(lo), num(hi), hi_open ? ")" : "]");
+  }
+};
+
+struct Key {
+  std::string key;
+  Kind kind;
+  std::string unit;
+  double default_number = 0;
+  std::string default_text;
+  Bound bound;
+  std::vector<std::string> choices;  // for text keys
+  std::string doc;
+  std::function<void(Case&, const toml::node&)> assign;
+};
+
+template <class Set>
+Key real(std::string key, std::string unit, double def, Bound b, std::string doc, Set set) {
+  Key k{std::move(key), Kind::real, std::move(unit), def, "", b, {}, std::move(doc), {}};
+  k.assign = [set](Case& c, const toml::node& n) { set(c, n.value<double>().value()); };
+  return k;
+}
+template <class Set>
+Key integer(std::string key, std::string unit, long long def, Bound b, std::string doc, Set set) {
+  Key k{std::move(key), Kind::integer, std::move(unit), static_cast<double>(def), "", b, {}, std::move(doc), {}};
+  k.assign = [set](Case& c, const toml::node& n) { set(c, *n.value<long long>()); };
+  return k;
+}
+template <class Set>
+Key text(std::string key, std::string def, std::vector<std::string> choices, std::string doc, Set set) {
+  Key k{std::move(key), Kind::text, "", 0, std::move(def), {}, std::move(choices), std::move(doc), {}};
+  k.assign = [set](Case& c, const toml::node& n) { set(c, *n.value<std::string>()); };
+  return k;
+}
+
+const std::vector<Key>& schema() {
+  static const std::vector<Key> keys = [] {
+    const Bound positive{0, inf, true};
+    const Bound non_negative{0, inf};
+    std::vector<Key> k;
+    // material
+    k.push_back(real("material.density", "kg/m^3", 2000, positive, "particle density rho",
+                     [](Case& c, double v) { c.material.density = v; }));
+    k.push_back(real("material.diameter", "m", 1e-4, positive, "mean particle diameter d",
+                     [](Case& c, double v) { c.material.diameter = v; }));
+    k.push_back(real("material.polydispersity", "-", 0.1, {0, 0.5, false, true},
+                     "p: diameters drawn uniformly in [d(1-p), d(1+p)]",
+                     [](Case& c, double v) { c.material.polydispersity = v; }));
+    k.push_back(real("material.stiffness", "N/m", 100, positive, "normal spring stiffness k",
+                     [](Case& c, double v) { c.material.stiffness = v; }));
+    k.push_back(real("material.restitution", "-", 0.88, {0, 1, true, false},
+                     "normal restitution coefficient c; sets alpha_n",
+                     [](Case& c, double v) { c.material.restitution = v; }));
+    k.push_back(real("material.tangential_damping", "-", 0.5, non_negative, "tangential damping alpha_t",
+                     [](Case& c, double v) { c.material.tangential_damping = v; }));
+    k.push_back(real("material.friction", "-", 0.5, non_negative, "particle-particle Coulomb friction mu",
+                     [](Case& c, double v) { c.material.friction = v; }));
+    k.push_back(real("material.wall_friction", "-", 0.5, non_negative, "particle-wall Coulomb friction mu_w",
+                     [](Case& c, double v) { c.material.wall_friction = v; }));
+    // domain
+    k.push_back(real("domain.length_x_d", "d", 20, {0, 1e4, true, false}, "periodic length down the slope Lx",
+                     [](Case& c, double v) { c.domain.length_x_d = v; }));
+    k.push_back(real("domain.length_z_d", "d", 10, {0, 1e4, true, false}, "periodic length across the slope Lz",
+                     [](Case& c, double v) { c.domain.length_z_d = v; }));
+    k.push_back(integer("domain.flowing_particles", "-", 7956, {1, 1e8}, "number of flowing particles",
+                        [](Case& c, long long v) { c.domain.flowing_particles = v; }));
+    k.push_back(real("domain.base_thickness_d", "d", 1.2, {1, 10}, "thickness of the rough base of fixed particles",
+                     [](Case& c, double v) { c.domain.base_thickness_d = v; }));
+    k.push_back(real("domain.top_wall_d", "d", 200, positive,
+                     "height of the top wall above the bottom wall; must clear the initial placement",
+                     [](Case& c, double v) { c.domain.top_wall_d = v; }));
+    k.push_back(real("domain.insertion_fraction", "-", 0.3, {0, 0.35, true, false},
+                     "solid fraction of the random non-overlapping initial placement (its height follows)",
+                     [](Case& c, double v) { c.domain.insertion_fraction = v; }));
+    // field
+    k.push_back(text("field.scenario", "centrifugal+coriolis", {"Ng", "centrifugal", "centrifugal+coriolis"},
+                     "acceleration field (PHYSICS.md section 3)",
+                     [](Case& c, const std::string& v) { c.field.scenario = *parse_scenario(v); }));
+    k.push_back(real("field.N", "-", 10, {0, 1e4, true, false}, "acceleration factor N (|a| = N g at the base centre)",
+                     [](Case& c, double v) { c.field.N = v; }));
+    k.push_back(real("field.slope_deg", "deg", 24, {0, 90, true, true}, "slope angle zeta",
+                     [](Case& c, double v) { c.field.slope_deg = v; }));
+    k.push_back(real("field.log_R_over_H0", "-", 7, {0, 30, true, false},
+                     "natural log of R / H0 (R: axis to base centre; H0: settled height); rotating scenarios",
+                     [](Case& c, double v) { c.field.log_R_over_H0 = v; }));
+    k.push_back(integer("field.sense", "-", 1, {-1, 1}, "sense of rotation: +1 Coriolis compresses the flow, -1 dilates",
+                        [](Case& c, long long v) { c.field.sense = static_cast<int>(v); }));
+    {
+      Key g{"field.g_extra", Kind::vec3, "m/s^2", 0, "[0, 0, 0]", {}, {}, "extra constant gravity (x, y, z), local frame", {}};
+      g.assign = [](Case& c, const toml::node& n) {
+        const auto& a = *n.as_array();
+        for (int i = 0; i < 3; ++i) c.field.g_extra[i] = a[i].value<double>().value();
+      };
+      k.push_back(std::move(g));
+    }
+    // run
+    k.push_back(integer("run.seed", "-", 1, {0, 9.0e15}, "random seed (same seed, same packing)",
+                        [](Case& c, long long v) { c.run.seed = v; }));
+    k.push_back(real("run.dt", "s", 0, non_negative, "time step; 0 = run.dt_fraction * t_c",
+                     [](Case& c, double v) { c.run.dt = v; }));
+    k.push_back(real("run.dt_fraction", "-", 0.02, {0, 0.1, true, false}, "time step as a fraction of t_c",
+                     [](Case& c, double v) { c.run.dt_fraction = v; }));
+    k.push_back(real("run.skin_d", "d", 0.2, {0, 2, true, false}, "Verlet-list skin",
+                     [](Case& c, double v) { c.run.skin_d = v; }));
+    k.push_back(real("run.settle_tolerance", "-", 1e-6, positive,
+                     "compaction ends when the kinetic energy per particle falls below this times m g d",
+                     [](Case& c, double v) { c.run.settle_tolerance = v; }));
+    k.push_back(real("run.settle_max_time", "s", 2, positive, "longest compaction before giving up",
+                     [](Case& c, double v) { c.run.settle_max_time = v; }));
+    k.push_back(text("run.steady", "detect", {"detect", "fixed"},
+                     "detect steadiness from the surface velocity, or start measuring at run.steady_time",
+                     [](Case& c, const std::string& v) { c.run.steady = v; }));
+    k.push_back(real("run.steady_window", "s", 0.05, positive, "window of the surface-velocity steadiness test",
+                     [](Case& c, double v) { c.run.steady_window = v; }));
+    k.push_back(real("run.steady_tolerance", "-", 0.005, positive, "relative drift between windows that counts as steady",
+                     [](Case& c, double v) { c.run.steady_tolerance = v; }));
+    k.push_back(real("run.steady_time", "s", 0.3, non_negative, "with run.steady = \"fixed\": when measuring starts",
+                     [](Case& c, double v) { c.run.steady_time = v; }));
+    k.push_back(real("run.max_flow_time", "s", 2, positive, "longest flow before measuring anyway (reported as not steady)",
+                     [](Case& c, double v) { c.run.max_flow_time = v; }));
+    k.push_back(real("run.measure_time", "s", 0.2, positive, "averaging time once steady",
+                     [](Case& c, double v) { c.run.measure_time = v; }));
+    k.push_back(integer("run.measure_snapshots", "-", 100, {1, 1e6}, "snapshots averaged over run.measure_time",
+                        [](Case& c, long long v) { c.run.measure_snapshots = v; }));
+    k.push_back(integer("run.threads", "-", 0, {0, 1024}, "OpenMP threads; 0 = all cores",
+                        [](Case& c, long long v) { c.run.threads = v; }));
+    k.push_back(text("run.packing", "", {}, "saved settled packing to start from (path); empty = build one",
+                     [](Case& c, const std::string& v) { c.run.packing = v; }));
+    // output
+    k.push_back(real("output.slab_width_d", "d", 0.25, {0, 5, true, false}, "profile slab width",
+                     [](Case& c, double v) { c.output.slab_width_d = v; }));
+    k.push_back(real("output.timeseries_interval", "s", 0.002, positive, "interval of timeseries.csv rows",
+                     [](Case& c, double v) { c.output.timeseries_interval = v; }));
+    k.push_back(real("output.vtu_interval", "s", 0, non_negative, "interval of ParaView snapshots; 0 = none",
+                     [](Case& c, double v) { c.output.vtu_interval = v; }));
+    {
+      Key b{"output.plots", Kind::boolean, "", 1, "true", {}, {}, "draw PNG plots (needs /usr/bin/python3 with matplotlib)", {}};
+      b.assign = [](Case& c, const toml::node& n) { c.output.plots = *n.value<bool>(); };
+      k.push_back(std::move(b));
+    }
+    return k;
+  }();
+  return keys;
+}
+
+std::string kind_name(Kind k) {
+  switch (k) {
+    case Kind::real: return "float";
+    case Kind::integer: return "integer";
+    case Kind::text: return "string";
+    case Kind::boolean: return "boolean";
+    case Kind::vec3: return "array of 3 floats";
+  }
+  return "?";
+}
+
+std::string default_string(const Key& k) {
+  switch (k.kind) {
+    case Kind::real: return fmt::format("{:g}", k.default_number);
+    case Kind::integer: return fmt::format("{}", static_cast<long long>(k.default_number));
+    case Kind::text: return fmt::format("\"{}\"", k.default_text);
+    default: return k.default_text;
+  }
+}
+
+std::string range_string(const Key& k) {
+  if (k.kind == Kind::text) {
+    if (k.choices.empty()) return "any";
+    std::string s;
+    for (const auto& c : k.choices) s += (s.empty() ? "" : ", ") + fmt::format("\"{}\"", c);
+    return "one of " + s;
+  }
+  if (k.kind == Kind::boolean) return "true, false";
+  if (k.key == "field.sense") return "+1 or -1";
+  return k.bound.describe();
+}
+
+std::string value_string(const toml::node& n) {
+  std::ostringstream os;
+  if (auto s = n.as_string()) os << '"' << s->get() << '"';
+  else n.visit([&](const auto& v) { os << v; });
+  return os.str();
+}
+
+[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& what) {
+  throw CaseError(fmt::format("{}: {}: {}", source, key, what));
+}
+
+void check_value(const Key& k, const toml::node& n, const std::string& source) {
+  const std::string got = value_string(n);
+  auto type_error = [&] {
+    fail(source, k.key, fmt::format("expected {}, got {} ({})", kind_name(k.kind), got,
+                                    n.is_string() ? "string" : n.is_integer() ? "integer" : n.is_floating_point() ? "float"
+                                    : n.is_boolean() ? "boolean" : n.is_array() ? "array" : "table"));
+  };
+  switch (k.kind) {
+    case Kind::real: {
+      if (!n.is_number()) type_error();
+      const double v = *n.value<double>();
+      if (!std::isfinite(v) || !k.bound.contains(v))
+        fail(source, k.key, fmt::format("value {} is out of range; allowed {} ({})", got, range_string(k), k.unit));
+      break;
+    }
+    case Kind::integer: {
+      if (!n.is_integer()) type_error();
+      const double v = static_cast<double>(*n.value<long long>());
+      const bool ok = k.key == "field.sense" ? (v == 1 || v == -1) : k.bound.contains(v);
+      if (!ok) fail(source, k.key, fmt::format("value {} is out of range; allowed {}", got, range_string(k)));
+      break;
+    }
+    case Kind::text: {
+      if (!n.is_string()) type_error();
+      const std::string v = *n.value<std::string>();
+      if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), v) == k.choices.end())
+        fail(source, k.key, fmt::format("value {} is not allowed; allowed {}", got, range_string(k)));
+      break;
+    }
+    case Kind::boolean:
+      if (!n.is_boolean()) type_error();
+      break;
+    case Kind::vec3: {
+      const auto* a = n.as_array();
+      if (!a || a->size() != 3 ||
+          !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+        type_error();
+      break;
+    }
+  }
+}
+
+const Key* find_key(const std::string& name) {
+  for (const Key& k : schema())
+    if (k.key == name) return &k;
+  return nullptr;
+}
+
+std::string suggestion(const std::string& name) {
+  const Key* best = nullptr;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  const auto dot = name.find('.');
+  const std::string leaf = dot == std::string::npos ? name : name.substr(dot + 1);
+  for (const Key& k : schema()) {
+    const std::string kleaf = k.key.substr(k.key.find('.') + 1);
+    const std::size_t d = std::min(edit_distance(name, k.key), edit_distance(leaf, kleaf) + 1);
+    if (d < best_d) { best_d = d; best = &k; }
+  }
+  if (best && best_d <= std::max<std::size_t>(3, name.size() / 3)) return fmt::format(" (did you mean '{}'?)", best->key);
+  return "";
+}
+
+void apply_override(toml::table& root, const std::string& spec) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0) fail("--set", spec, "expected section.key=value");
+  const std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
+  const auto dot = key.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == key.size() || key.find('.', dot + 1) != std::string::npos)
+    fail("--set", key, "expected a key of the form section.name" + suggestion(key));
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{{"v", value}};  // a bare word is a string: --set field.scenario=Ng
+  }
+  const std::string section = key.substr(0, dot), name = key.substr(dot + 1);
+  if (!root.contains(section)) root.insert(section, toml::table{});
+  auto* tbl = root[section].as_table();
+  if (!tbl) fail("--set", section, "is not a table in the case file");
+  tbl->insert_or_assign(name, *parsed["v"].node());
+}
+
+double tc_lightest_pair(const Case& c) {
+  const double r_min = 0.5 * c.material.diameter * (1 - c.material.polydispersity);
+  const double m = sphere_mass(r_min, c.material.density);
+  return contact::collision_time(c.material.stiffness, 0.5 * m,
+                                 contact::damping_ratio_from_restitution(c.material.restitution));
+}
+
+void check_consistency(const Case& c, const std::string& source) {
+  const double tc = tc_lightest_pair(c);
+  if (c.run.dt > tc / 10)
+    fail(source, "run.dt", fmt::format("value {:g} s is above t_c/10 = {:g} s (t_c = {:g} s for the lightest pair); "
+                                       "allowed (0, {:g}] or 0 for run.dt_fraction * t_c", c.run.dt, tc / 10, tc, tc / 10));
+  const double d = c.material.diameter;
+  const double mean_volume = std::numbers::pi / 6 * d * d * d * (1 + c.material.polydispersity * c.material.polydispersity);
+  const double area = c.domain.length_x_d * c.domain.length_z_d * d * d;
+  const double fill_height = c.domain.flowing_particles * mean_volume / (c.domain.insertion_fraction * area);
+  const double needed = c.domain.base_thickness_d * d + fill_height + d;
+  if (needed > c.domain.top_wall_d * d)
+    fail(source, "domain.top_wall_d",
+         fmt::format("value {:g} puts the top wall below the sample: {} particles placed at solid fraction {:g} "
+                     "over {:g} d x {:g} d need the top wall at >= {:.1f} d; raise domain.top_wall_d, "
+                     "domain.insertion_fraction or the box lengths, or lower domain.flowing_particles",
+                     c.domain.top_wall_d, c.domain.flowing_particles, c.domain.insertion_fraction,
+                     c.domain.length_x_d, c.domain.length_z_d, needed / d));
+  if (c.domain.length_z_d < 2.5 || c.domain.length_x_d < 2.5)
+    fail(source, c.domain.length_z_d < 2.5 ? "domain.length_z_d" : "domain.length_x_d",
+         "a periodic length below 2.5 d lets a particle touch its own image; allowed >= 2.5");
+}
+
+}  // namespace
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+const std::vector<KeyInfo>& case_keys() {
+  static const std::vector<KeyInfo> info = [] {
+    std::vector<KeyInfo> out;
+    for (const Key& k : schema()) out.push_back({k.key, kind_name(k.kind), k.unit, default_string(k), range_string(k), k.doc});
+    return out;
+  }();
+  return info;
+}
+
+std::string case_keys_markdown() {
+  std::string s;
+  std::string section;
+  for (const KeyInfo& k : case_keys()) {
+    const std::string sec = k.key.substr(0, k.key.find('.'));
+    if (sec != section) {
+      section = sec;
+      s += fmt::format("\n### [{}]\n\n| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n", sec);
+    }
+    s += fmt::format("| `{}` | {} | {} | `{}` | {} | {} |\n", k.key.substr(sec.size() + 1), k.type,
+                     k.unit.empty() ? "-" : k.unit, k.default_value, k.range, k.doc);
+  }
+  return s;
+}
+
+Case parse_case(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, where.line, where.column, e.description()));
+  }
+  for (const auto& o : overrides) apply_override(root, o);
+
+  // Defaults first, then every key present, each checked before it is taken.
+  Case c{};
+  for (const Key& k : schema()) {
+    switch (k.kind) {
+      case Kind::real: k.assign(c, toml::value<double>(k.default_number)); break;
+      case Kind::integer: k.assign(c, toml::value<int64_t>(static_cast<int64_t>(k.default_number))); break;
+      case Kind::text: k.assign(c, toml::value<std::string>(k.default_text)); break;
+      case Kind::boolean: k.assign(c, toml::value<bool>(k.default_number != 0)); break;
+      case Kind::vec3: k.assign(c, toml::array{0.0, 0.0, 0.0}); break;
+    }
+  }
+  for (const auto& [section, node] : root) {
+    const std::string sec(section.str());
+    const auto* tbl = node.as_table();
+    if (!tbl) fail(source, sec, "expected a table [" + sec + "] of keys" + suggestion(sec + "."));
+    for (const auto& [name, value] : *tbl) {
+      const std::string full = sec + "." + std::string(name.str());
+      const Key* k = find_key(full);
+      if (!k) fail(source, full, "unknown key" + suggestion(full));
+      check_value(*k, value, source);
+      k->assign(c, value);
+    }
+  }
+  check_consistency(c, source);
+  return c;
+}
+
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file);
+  if (!in) throw CaseError(fmt::format("{}: cannot read the case file", file.string()));
+  std::stringstream buf;
+  buf << in.rdbuf();
+  Case c = parse_case(buf.str(), file.string(), overrides);
+  c.file = file;
+  return c;
+}
+
+std::string case_to_toml(const Case& c) {
+  toml::table root;
+  auto put = [&](const std::string& key, auto value) {
+    const auto dot = key.find('.');
+    const std::string sec = key.substr(0, dot);
+    if (!root.contains(sec)) root.insert(sec, toml::table{});
+    root[sec].as_table()->insert_or_assign(key.substr(dot + 1), value);
+  };
+  const auto& m = c.material;
+  put("material.density", m.density); put("material.diameter", m.diameter);
+  put("material.polydispersity", m.polydispersity); put("material.stiffness", m.stiffness);
+  put("material.restitution", m.restitution); put("material.tangential_damping", m.tangential_damping);
+  put("material.friction", m.friction); put("material.wall_friction", m.wall_friction);
+  const auto& d = c.domain;
+  put("domain.length_x_d", d.length_x_d); put("domain.length_z_d", d.length_z_d);
+  put("domain.flowing_particles", d.flowing_particles); put("domain.base_thickness_d", d.base_thickness_d);
+  put("domain.top_wall_d", d.top_wall_d); put("domain.insertion_fraction", d.insertion_fraction);
+  const auto& f = c.field;
+  put("field.scenario", std::string(scenario_name(f.scenario))); put("field.N", f.N);
+  put("field.slope_deg", f.slope_deg); put("field.log_R_over_H0", f.log_R_over_H0);
+  put("field.sense", static_cast<long long>(f.sense));
+  put("field.g_extra", toml::array{f.g_extra[0], f.g_extra[1], f.g_extra[2]});
+  const auto& r = c.run;
+  put("run.seed", r.seed); put("run.dt", r.dt); put("run.dt_fraction", r.dt_fraction); put("run.skin_d", r.skin_d);
+  put("run.settle_tolerance", r.settle_tolerance); put("run.settle_max_time", r.settle_max_time);
+  put("run.steady", r.steady); put("run.steady_window", r.steady_window);
+  put("run.steady_tolerance", r.steady_tolerance); put("run.steady_time", r.steady_time);
+  put("run.max_flow_time", r.max_flow_time); put("run.measure_time", r.measure_time);
+  put("run.measure_snapshots", r.measure_snapshots); put("run.threads", r.threads); put("run.packing", r.packing);
+  const auto& o = c.output;
+  put("output.slab_width_d", o.slab_width_d); put("output.timeseries_interval", o.timeseries_interval);
+  put("output.vtu_interval", o.vtu_interval); put("output.plots", o.plots);
+  std::ostringstream os;
+  os << root;
+  return os.str();
+}
+
+}  // namespace centridem::io

@@ -1,0 +1,108 @@
+#pragma once
+// Case files (TOML): one case = material, domain, field, run control, output.
+// The key schema below is the single source of truth for parsing, validation, the
+// command-line overrides and docs/case-file.md (`centridem keys --markdown`).
+#include <array>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "centridem/field/field.hpp"
+
+namespace centridem::io {
+
+// A case that cannot be run; the message names the file, the key, the value and what is
+// allowed. The CLI prints it and exits with status 2 before writing anything.
+class CaseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Material {
+  double density;             // rho, kg/m^3
+  double diameter;            // mean d, m
+  double polydispersity;      // p: diameters uniform in [d(1-p), d(1+p)]
+  double stiffness;           // k, N/m
+  double restitution;         // c
+  double tangential_damping;  // alpha_t
+  double friction;            // mu
+  double wall_friction;       // mu_w
+};
+
+struct Domain {
+  double length_x_d, length_z_d;  // periodic lengths, in d
+  long long flowing_particles;
+  double base_thickness_d;        // rough base thickness, in d
+  double top_wall_d;              // top wall height above y = 0, in d
+  double insertion_fraction;      // solid fraction of the random initial placement
+};
+
+struct FieldSpec {
+  Scenario scenario;
+  double N;
+  double slope_deg;
+  double log_R_over_H0;  // natural log of R / H0
+  int sense;             // +1 compressive, -1 dilating
+  std::array<double, 3> g_extra;  // m/s^2
+};
+
+struct RunControl {
+  long long seed;
+  double dt;                   // s; 0 = dt_fraction * t_c
+  double dt_fraction;          // of t_c
+  double skin_d;               // Verlet skin, in d
+  double settle_tolerance;     // kinetic energy per particle / (m g d) below which compaction ends
+  double settle_max_time;      // s
+  std::string steady;          // "detect" or "fixed"
+  double steady_window;        // s
+  double steady_tolerance;     // relative
+  double steady_time;          // s: with steady = "fixed", when measuring starts
+  double max_flow_time;        // s: give up waiting for steadiness after this
+  double measure_time;         // s
+  long long measure_snapshots;
+  long long threads;           // 0 = all cores
+  std::string packing;         // a saved settled packing to load; "" = build one
+};
+
+struct Output {
+  double slab_width_d;
+  double timeseries_interval;  // s
+  double vtu_interval;         // s; 0 = no VTU snapshots
+  bool plots;
+};
+
+struct Case {
+  std::filesystem::path file;  // where it was read from ("" for built-in defaults)
+  Material material;
+  Domain domain;
+  FieldSpec field;
+  RunControl run;
+  Output output;
+};
+
+// One documented key: its place, type, unit, default and range, rendered in docs and errors.
+struct KeyInfo {
+  std::string key;      // "section.name"
+  std::string type;     // "float", "integer", "string", "boolean", "array of 3 floats"
+  std::string unit;
+  std::string default_value;
+  std::string range;
+  std::string doc;
+};
+const std::vector<KeyInfo>& case_keys();
+std::string case_keys_markdown();
+
+// Reads, overrides (`section.key=value`, value in TOML syntax or a bare string) and
+// validates a case; throws CaseError on the first problem.
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Case parse_case(const std::string& toml_text, const std::string& source_name,
+                const std::vector<std::string>& overrides = {});
+
+// The case as run, as TOML text (written beside every run's results).
+std::string case_to_toml(const Case&);
+
+// Levenshtein distance, for "did you mean" suggestions.
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
+}  // namespace centridem::io
