@@ -276,7 +276,9 @@ std::string suggestion(const std::string& name) {
   const std::string leaf = dot == std::string::npos ? name : name.substr(dot + 1);
   for (const Key& k : schema()) {
     const std::string kleaf = k.key.substr(k.key.find('.') + 1);
-    const std::size_t d = std::min(edit_distance(name, k.key), edit_distance(leaf, kleaf) + 1);
+    std::size_t d = std::min(edit_distance(name, k.key), edit_distance(leaf, kleaf) + 1);
+    // A key missing its unit suffix ("slope" for "slope_deg") is the likeliest slip.
+    if (!leaf.empty() && (kleaf.starts_with(leaf) || leaf.starts_with(kleaf))) d = std::min<std::size_t>(d, 1);
     if (d < best_d) { best_d = d; best = &k; }
   }
   if (best && best_d <= std::max<std::size_t>(3, name.size() / 3)) return fmt::format(" (did you mean '{}'?)", best->key);

@@ -1,0 +1,29 @@
+#pragma once
+// Writers of a run's output folder (docs/outputs.md): summary.json, profiles.csv,
+// timeseries.csv and case.toml. Every file written atomically (temporary file, rename).
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "centridem/io/case.hpp"
+#include "centridem/study/chute_run.hpp"
+
+namespace centridem::io {
+
+// "centridem VERSION (commit COMMIT)", for file headers.
+std::string build_stamp();
+
+// Writes text to path via a temporary file in the same folder and a rename.
+void write_file_atomic(const std::filesystem::path& path, const std::string& text);
+
+// Refuses a non-empty output folder unless `force`; creates it otherwise.
+void prepare_output_folder(const std::filesystem::path& dir, bool force);
+
+nlohmann::json summary_json(const Case&, const study::ChuteResult&);
+std::string profiles_csv(const Case&, const study::ChuteResult&);
+std::string timeseries_csv(const study::ChuteResult&);
+
+void write_run_outputs(const std::filesystem::path& dir, const Case&, const study::ChuteResult&);
+
+}  // namespace centridem::io

@@ -1,0 +1,211 @@
+#include "centridem/scenario/chute.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <unordered_map>
+
+#include "centridem/contact/contact_law.hpp"
+
+namespace centridem::scenario {
+
+namespace {
+
+// Random sequential addition with a cell grid so each attempt checks only nearby spheres.
+class Placer {
+ public:
+  Placer(const Box& box, double cell) : box_(box), cell_(cell) {
+    const Vec3 L = box.length();
+    n_ = {std::max(1, static_cast<int>(L.x / cell)), std::max(1, static_cast<int>(L.y / cell)),
+          std::max(1, static_cast<int>(L.z / cell))};
+  }
+  bool fits(const Vec3& p, double r) const {
+    const auto c = coords(p);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          std::array<int, 3> q{c[0] + dx, c[1] + dy, c[2] + dz};
+          if (q[1] < 0 || q[1] >= n_[1]) continue;
+          q[0] = (q[0] + n_[0]) % n_[0];
+          q[2] = (q[2] + n_[2]) % n_[2];
+          const auto it = cells_.find(key(q));
+          if (it == cells_.end()) continue;
+          for (const auto& [other, r_other] : it->second)
+            if (norm2(box_.minimum_image(other - p)) < (r + r_other) * (r + r_other)) return false;
+        }
+    return true;
+  }
+  void add(const Vec3& p, double r) { cells_[key(coords(p))].push_back({p, r}); }
+
+ private:
+  std::array<int, 3> coords(const Vec3& p) const {
+    auto c = [&](double v, double lo, int n) { return std::clamp(static_cast<int>((v - lo) / cell_), 0, n - 1); };
+    return {c(p.x, box_.lo.x, n_[0]), c(p.y, box_.lo.y, n_[1]), c(p.z, box_.lo.z, n_[2])};
+  }
+  long long key(const std::array<int, 3>& c) const { return (static_cast<long long>(c[2]) * n_[1] + c[1]) * n_[0] + c[0]; }
+
+  Box box_;
+  double cell_;
+  std::array<int, 3> n_;
+  std::unordered_map<long long, std::vector<std::pair<Vec3, double>>> cells_;
+};
+
+}  // namespace
+
+double slope_radians(const io::Case& c) { return c.field.slope_deg * std::numbers::pi / 180.0; }
+
+ChuteLayout chute_layout(const io::Case& c) {
+  const double d = c.material.diameter, p = c.material.polydispersity;
+  const double Lx = c.domain.length_x_d * d, Lz = c.domain.length_z_d * d;
+  const double mean_volume = std::numbers::pi / 6 * d * d * d * (1 + p * p);
+  const double base_top = c.domain.base_thickness_d * d;
+  const double fill = c.domain.flowing_particles * mean_volume / (c.domain.insertion_fraction * Lx * Lz);
+  return {d, base_top, base_top + fill + d, {Lx / 2, 0, Lz / 2}};
+}
+
+double case_time_step(const io::Case& c) {
+  if (c.run.dt > 0) return c.run.dt;
+  const double r_min = 0.5 * c.material.diameter * (1 - c.material.polydispersity);
+  const double m = sphere_mass(r_min, c.material.density);
+  const double tc = contact::collision_time(c.material.stiffness, 0.5 * m,
+                                            contact::damping_ratio_from_restitution(c.material.restitution));
+  return c.run.dt_fraction * tc;
+}
+
+System build_chute(const io::Case& c) {
+  const ChuteLayout layout = chute_layout(c);
+  const double d = layout.diameter, p = c.material.polydispersity;
+  System s;
+  s.box.lo = {0, 0, 0};
+  s.box.hi = {c.domain.length_x_d * d, c.domain.top_wall_d * d, c.domain.length_z_d * d};
+  s.box.periodic = {true, false, true};
+  s.walls = {{{0, 0, 0}, {0, 1, 0}, true}, {{0, s.box.hi.y, 0}, {0, -1, 0}, false}};
+  const double alpha_n = contact::damping_ratio_from_restitution(c.material.restitution);
+  s.material = {c.material.stiffness, alpha_n, c.material.tangential_damping, c.material.friction};
+  s.wall_material = {c.material.stiffness, alpha_n, c.material.tangential_damping, c.material.wall_friction};
+  s.field = uniform_field(0.0, 0.0);
+  s.field.uniform = {0, -standard_gravity * std::cos(slope_radians(c)), 0};
+  s.dt = case_time_step(c);
+
+  std::mt19937_64 rng(static_cast<std::uint64_t>(c.run.seed));
+  auto radius = [&] { return 0.5 * d * (1 - p + 2 * p * uniform01(rng)); };
+  Placer placer(s.box, d * (1 + p));
+  const Vec3 L = s.box.length();
+  // Base: random sequential addition until 500 consecutive attempts fail.
+  for (int failures = 0; failures < 500;) {
+    const double r = radius();
+    const Vec3 x{L.x * uniform01(rng), r + (layout.base_top - 2 * r) * uniform01(rng), L.z * uniform01(rng)};
+    if (!placer.fits(x, r)) { ++failures; continue; }
+    failures = 0;
+    placer.add(x, r);
+    s.particles.add(x, r, c.material.density, true);
+  }
+  const long long max_failures = 100000;
+  for (long long placed = 0; placed < c.domain.flowing_particles;) {
+    const double r = radius();
+    long long failures = 0;
+    for (;;) {
+      const Vec3 x{L.x * uniform01(rng), layout.base_top + r + (layout.fill_top - layout.base_top - 2 * r) * uniform01(rng),
+                   L.z * uniform01(rng)};
+      if (placer.fits(x, r)) {
+        placer.add(x, r);
+        s.particles.add(x, r, c.material.density, false);
+        ++placed;
+        break;
+      }
+      if (++failures == max_failures)
+        throw io::CaseError(fmt::format(
+            "{}: domain.flowing_particles: could place only {} of {} particles without overlap at solid fraction "
+            "{:g}; lower domain.insertion_fraction or the particle count",
+            c.file.string(), placed, c.domain.flowing_particles, c.domain.insertion_fraction));
+    }
+  }
+  return s;
+}
+
+double kinetic_energy_per_flowing_particle(const Particles& p) {
+  double e = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    e += 0.5 * p.mass[i] * norm2(p.velocity(i)) + 0.5 * sphere_inertia(p.mass[i], p.radius[i]) * norm2(p.spin(i));
+    ++n;
+  }
+  return n ? e / n : 0.0;
+}
+
+SettleResult settle(Engine& engine, const io::Case& c, const std::function<void(double, double)>& progress) {
+  System& s = engine.system();
+  const ChuteLayout layout = chute_layout(c);
+  const double d = c.material.diameter;
+  const double g = standard_gravity * std::cos(slope_radians(c));
+  const double threshold = c.run.settle_tolerance * sphere_mass(0.5 * d, c.material.density) * g * d;
+  // All particles start at rest: wait until the top of the placement has had time to fall.
+  const double free_fall = std::sqrt(2 * (layout.fill_top - layout.base_top) / g);
+  const long long check_every = std::max<long long>(1, std::llround(1e-3 / s.dt));
+  const double start = s.time;
+  double ke = 0.0;
+  while (s.time - start < c.run.settle_max_time) {
+    engine.run(check_every);
+    ke = kinetic_energy_per_flowing_particle(s.particles);
+    if (progress) progress(s.time - start, ke);
+    if (s.time - start > free_fall && ke < threshold) return {s.time - start, ke, true};
+  }
+  return {s.time - start, ke, false};
+}
+
+void apply_flow_field(System& s, const io::Case& c, double H0) {
+  const Vec3 g_extra{c.field.g_extra[0], c.field.g_extra[1], c.field.g_extra[2]};
+  const double slope = slope_radians(c);
+  if (c.field.scenario == Scenario::ng) {
+    s.field = uniform_field(c.field.N, slope, g_extra);
+  } else {
+    const double R = H0 * std::exp(c.field.log_R_over_H0);
+    s.field = rotating_field(c.field.scenario, c.field.N, R, slope, c.field.sense, chute_layout(c).base_centre, g_extra);
+  }
+}
+
+namespace {
+constexpr char packing_magic[8] = {'C', 'D', 'E', 'M', 'P', 'K', '0', '1'};
+}
+
+void save_packing(const System& s, const std::filesystem::path& file) {
+  const auto tmp = std::filesystem::path(file.string() + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    const std::uint64_t n = s.particles.size();
+    out.write(packing_magic, sizeof packing_magic);
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    for (const auto* v : {&s.particles.x, &s.particles.y, &s.particles.z, &s.particles.radius, &s.particles.mass})
+      out.write(reinterpret_cast<const char*>(v->data()), static_cast<std::streamsize>(n * sizeof(double)));
+    out.write(reinterpret_cast<const char*>(s.particles.fixed.data()), static_cast<std::streamsize>(n));
+    if (!out) throw std::runtime_error("cannot write the packing " + tmp.string());
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+void load_packing(System& s, const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[8];
+  std::uint64_t n = 0;
+  in.read(magic, sizeof magic);
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || !std::equal(magic, magic + 8, packing_magic) || n > (1ull << 32))
+    throw std::runtime_error(file.string() + ": not a centridem packing file");
+  std::vector<double> x(n), y(n), z(n), r(n), m(n);
+  std::vector<std::uint8_t> fixed(n);
+  for (auto* v : {&x, &y, &z, &r, &m}) in.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(double)));
+  in.read(reinterpret_cast<char*>(fixed.data()), static_cast<std::streamsize>(n));
+  if (!in) throw std::runtime_error(file.string() + ": truncated packing file");
+  s.particles = Particles{};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double density = m[i] / sphere_mass(r[i], 1.0);
+    s.particles.add({x[i], y[i], z[i]}, r[i], density, fixed[i] != 0);
+    s.particles.mass[i] = m[i];  // keep the saved mass bit for bit
+  }
+}
+
+}  // namespace centridem::scenario

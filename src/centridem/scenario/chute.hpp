@@ -1,0 +1,54 @@
+#pragma once
+// The chute sample of PHYSICS.md section 4: a rough base of fixed particles, flowing
+// particles placed at random without overlap, compaction under (0, -g cos zeta, 0).
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <random>
+
+#include "centridem/engine/engine.hpp"
+#include "centridem/io/case.hpp"
+
+namespace centridem::scenario {
+
+// Portable uniform draw in [0, 1): std::uniform_real_distribution differs between
+// standard libraries, and the same seed must give the same packing everywhere.
+inline double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+struct ChuteLayout {
+  double diameter;      // m
+  double base_top;      // y_b, m
+  double fill_top;      // top of the random placement region, m
+  Vec3 base_centre;     // C = (Lx/2, 0, Lz/2), m
+};
+
+ChuteLayout chute_layout(const io::Case&);
+double slope_radians(const io::Case&);
+
+// Box, walls, material, base and randomly placed flowing particles at rest; the field is
+// the compaction field. Throws io::CaseError when the particles cannot be placed.
+System build_chute(const io::Case&);
+
+// Time step of the case: run.dt, or run.dt_fraction of the shortest collision time.
+double case_time_step(const io::Case&);
+
+struct SettleResult {
+  double time;             // s of compaction
+  double kinetic_energy;   // J per flowing particle at the end
+  bool converged;
+};
+// Compacts until the kinetic energy per flowing particle is below settle_tolerance m g d
+// (checked once the free fall of the placement region is over). `progress` is called
+// now and then with the simulated time and the kinetic energy per particle.
+SettleResult settle(Engine&, const io::Case&, const std::function<void(double, double)>& progress = {});
+
+double kinetic_energy_per_flowing_particle(const Particles&);
+
+// Switches the settled sample to the case's field: R = H0 exp(log_R_over_H0).
+void apply_flow_field(System&, const io::Case&, double H0);
+
+// A settled packing, bit for bit: positions, radii and the fixed flags (velocities are zero).
+void save_packing(const System&, const std::filesystem::path&);
+void load_packing(System&, const std::filesystem::path&);
+
+}  // namespace centridem::scenario

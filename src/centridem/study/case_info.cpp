@@ -1,0 +1,89 @@
+#include "centridem/study/case_info.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "centridem/contact/contact_law.hpp"
+#include "centridem/scenario/chute.hpp"
+#include "centridem/theory/mu_i.hpp"
+
+namespace centridem::study {
+
+double memory_per_particle_bytes(double neighbors_per_particle) {
+  // 21 double arrays, one byte flag, 3 doubles of list reference positions, 4-byte partners.
+  return 21 * 8 + 1 + 3 * 8 + 4 * neighbors_per_particle + 4;
+}
+
+std::string case_info_text(const io::Case& c, bool calibrate) {
+  const auto& m = c.material;
+  const double d = m.diameter, p = m.polydispersity;
+  const double m_min = sphere_mass(0.5 * d * (1 - p), m.density), m_mean = sphere_mass(0.5 * d, m.density),
+               m_max = sphere_mass(0.5 * d * (1 + p), m.density);
+  const double alpha_n = contact::damping_ratio_from_restitution(m.restitution);
+  const double tc = contact::collision_time(m.stiffness, 0.5 * m_min, alpha_n);
+  const double dt = scenario::case_time_step(c);
+  const auto layout = scenario::chute_layout(c);
+  // Estimated settled height: the flowing volume at phi = 0.6 (measured at run time).
+  const double Lx = c.domain.length_x_d * d, Lz = c.domain.length_z_d * d;
+  const double volume = c.domain.flowing_particles * std::numbers::pi / 6 * d * d * d * (1 + p * p);
+  const double phi_guess = 0.6;
+  const double H0 = volume / (phi_guess * Lx * Lz);
+  const double slope = scenario::slope_radians(c);
+  theory::FlowParams fp{H0, d, phi_guess, slope, c.field.N * standard_gravity, 0.0, c.field.sense};
+  const bool rotating = c.field.scenario != Scenario::ng;
+  const double R = H0 * std::exp(c.field.log_R_over_H0);
+  const double omega = rotating ? std::sqrt(c.field.N * standard_gravity / R) : 0.0;
+  fp.omega = c.field.scenario == Scenario::centrifugal_coriolis ? omega : 0.0;
+  const double free_fall = std::sqrt(2 * (layout.fill_top - layout.base_top) / (standard_gravity * std::cos(slope)));
+  const double flow_time = (c.run.steady == "fixed" ? c.run.steady_time : c.run.max_flow_time) + c.run.measure_time;
+  const double steps_min = (free_fall + c.run.measure_time) / dt, steps_max = (c.run.settle_max_time + flow_time) / dt;
+  const double n_total = static_cast<double>(c.domain.flowing_particles) * 1.15;  // + base particles, roughly
+
+  std::string s;
+  s += fmt::format("case {}\n", c.file.string());
+  s += fmt::format("material\n  particle mass       {:.4g} / {:.4g} / {:.4g} kg (d(1-p), d, d(1+p))\n", m_min, m_mean, m_max);
+  s += fmt::format("  alpha_n             {:.6f} (restitution {:g})\n", alpha_n, m.restitution);
+  s += fmt::format("  t_c                 {:.4g} s (lightest pair)\n", tc);
+  s += fmt::format("  dt                  {:.4g} s = t_c / {:.1f}\n", dt, tc / dt);
+  s += fmt::format("sample\n  box                 {:g} d x {:g} d (periodic), top wall at {:g} d\n", c.domain.length_x_d,
+                   c.domain.length_z_d, c.domain.top_wall_d);
+  s += fmt::format("  flowing particles   {} (+ a base {:g} d thick)\n", c.domain.flowing_particles, c.domain.base_thickness_d);
+  s += fmt::format("  initial placement   up to {:.1f} d above the base (solid fraction {:g}), free fall {:.4f} s\n",
+                   (layout.fill_top - layout.base_top) / d, c.domain.insertion_fraction, free_fall);
+  s += fmt::format("  H0 (estimate)       {:.1f} d (at phi = {:g}; measured after compaction)\n", H0 / d, phi_guess);
+  s += fmt::format("field {}\n  N                   {:g}\n  slope               {:g} deg\n", scenario_name(c.field.scenario),
+                   c.field.N, c.field.slope_deg);
+  if (rotating) {
+    s += fmt::format("  R                   {:.4g} m (log(R/H0) = {:g}, R/H0 = {:.4g})\n", R, c.field.log_R_over_H0,
+                     std::exp(c.field.log_R_over_H0));
+    s += fmt::format("  omega               {:.5g} rad/s ({:.4g} rpm), sense {:+d}\n", omega, omega * 30 / std::numbers::pi,
+                     c.field.sense);
+  }
+  s += fmt::format("theory (estimated h = H0, phi = {:g})\n  u*                  {:.4g} m/s\n", phi_guess, theory::u_star(fp));
+  s += fmt::format("  u(h) Bagnold, I=0.1 {:.4g} m/s\n", theory::surface_velocity_bagnold(0.1, fp));
+  if (fp.omega > 0) s += fmt::format("  u_co/u*             {:.4g}\n", theory::coriolis_ratio(fp));
+  s += fmt::format("cost\n  steps               {:.3g} to {:.3g} (compaction + flow up to {:g} s + measurement)\n",
+                   steps_min, steps_max, flow_time);
+  s += fmt::format("  memory              {:.1f} MB ({:.0f} bytes per particle)\n",
+                   n_total * memory_per_particle_bytes(20) / 1e6, memory_per_particle_bytes(20));
+  if (calibrate) {
+    System sys = scenario::build_chute(c);
+    Engine engine(sys, c.run.skin_d * d);
+    engine.run(20);
+    const long long steps = 200;
+    const auto t0 = std::chrono::steady_clock::now();
+    engine.run(steps);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double per_step = seconds / steps;
+    s += fmt::format("  calibration         {:.3g} s per step ({:.3g} particle-steps/s, loose initial placement)\n", per_step,
+                     static_cast<double>(sys.particles.size()) * steps / seconds);
+    s += fmt::format("  wall time estimate  {:.0f} s to {:.0f} s (a settled, flowing sample has ~3x the contacts)\n",
+                     steps_min * per_step * 1.5, steps_max * per_step * 3);
+  }
+  return s;
+}
+
+}  // namespace centridem::study

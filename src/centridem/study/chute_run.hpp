@@ -1,0 +1,67 @@
+#pragma once
+// One chute case from start to result: sample (built or loaded), compaction, H0, the
+// field switched on, flow until steady, averaged measurements, theory fits.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "centridem/io/case.hpp"
+#include "centridem/measure/profiles.hpp"
+#include "centridem/theory/mu_i.hpp"
+
+namespace centridem::study {
+
+struct Progress {
+  std::string phase;         // "compaction", "flow", "measurement"
+  double time;               // s simulated in this phase
+  double phase_duration;     // s expected for this phase (an upper bound while waiting)
+  double steps_per_second;
+  double surface_velocity;   // m/s (flow phases)
+  double kinetic_energy;     // J per flowing particle
+};
+
+struct TimeseriesRow {
+  double t;                  // s since the field was switched on
+  double kinetic_energy;     // J per flowing particle
+  double surface_velocity;   // m/s, mean u_x above h - 3 d
+  Vec3 base_force;           // N, force of the flow on the base
+};
+
+struct ChuteResult {
+  double H0 = 0;               // m
+  double settle_time = 0;      // s of compaction
+  bool settled = false;
+  bool packing_loaded = false;
+  bool steady = false;
+  double steady_time = 0;      // s after the field was switched on
+  double flow_time = 0;        // s, total including measurement
+  double omega = 0, R = 0;     // rad/s, m (rotating scenarios)
+  double flowing_mass = 0;     // kg
+  Vec3 basal_force{};          // N, time-averaged over the measurement
+  double basal_force_ratio = 0, mu_eff = 0;
+  measure::Profiles profiles;
+  measure::FlowHeight flow{};
+  double surface_velocity = 0, mean_velocity = 0, u_star = 0, froude = 0;
+  theory::FitResult bagnold_fit;
+  std::vector<theory::FitResult> coriolis_fits;  // local, article, column (rotating with Coriolis)
+  theory::FitResult headline_fit;
+  double contacts_per_particle = 0;
+  long long flowing_particles = 0, steps = 0;
+  double wall_time = 0, particle_steps_per_second = 0;
+  double dt = 0;
+  std::vector<TimeseriesRow> timeseries;
+};
+
+struct RunOptions {
+  std::filesystem::path packing_cache;  // save the settled packing here; "" = don't
+  std::function<void(const Progress&)> progress;
+};
+
+ChuteResult run_chute(const io::Case&, const RunOptions&);
+
+// The fitted profile model named `model` ("bagnold", "local", "article", "column") at y.
+double fitted_velocity(const ChuteResult&, const io::Case&, const std::string& model, double y);
+theory::FlowParams flow_params(const ChuteResult&, const io::Case&);
+
+}  // namespace centridem::study

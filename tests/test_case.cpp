@@ -1,0 +1,134 @@
+// Strict case files: every class of bad input is refused with a message that names the
+// key, the value and what is allowed; the command exits with status 2 and writes nothing.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "centridem/contact/contact_law.hpp"
+#include "centridem/io/case.hpp"
+
+using namespace centridem;
+
+namespace {
+
+std::string error_of(const std::string& toml, const std::vector<std::string>& sets = {}) {
+  try {
+    io::parse_case(toml, "bad.toml", sets);
+  } catch (const io::CaseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expect_mentions(const std::string& message, std::initializer_list<const char*> parts) {
+  ASSERT_FALSE(message.empty()) << "the case was accepted";
+  for (const char* p : parts) EXPECT_NE(message.find(p), std::string::npos) << "'" << p << "' missing from: " << message;
+}
+
+}  // namespace
+
+TEST(CaseFile, DefaultsAreTheReferenceStudy) {
+  const io::Case c = io::parse_case("", "empty.toml");
+  EXPECT_DOUBLE_EQ(c.material.density, 2000);
+  EXPECT_DOUBLE_EQ(c.material.diameter, 1e-4);
+  EXPECT_DOUBLE_EQ(c.material.stiffness, 100);
+  EXPECT_DOUBLE_EQ(c.material.restitution, 0.88);
+  EXPECT_DOUBLE_EQ(c.field.slope_deg, 24);
+  EXPECT_EQ(c.domain.flowing_particles, 7956);
+  EXPECT_EQ(c.field.scenario, Scenario::centrifugal_coriolis);
+}
+
+TEST(CaseFile, OverridesTakeTomlValuesAndBareStrings) {
+  const io::Case c = io::parse_case("[field]\nN = 5\n", "x.toml", {"field.N=20", "run.seed=3", "field.scenario=Ng"});
+  EXPECT_DOUBLE_EQ(c.field.N, 20);
+  EXPECT_EQ(c.run.seed, 3);
+  EXPECT_EQ(c.field.scenario, Scenario::ng);
+}
+
+TEST(CaseFile, UnknownKeySuggestsTheClosestOne) {
+  expect_mentions(error_of("[material]\nrestitutoin = 0.9\n"), {"bad.toml", "material.restitutoin", "unknown key",
+                                                               "did you mean 'material.restitution'"});
+  expect_mentions(error_of("[feild]\nN = 3\n"), {"feild.N", "did you mean 'field.N'"});
+  expect_mentions(error_of("", {"field.slope=30"}), {"field.slope", "did you mean 'field.slope_deg'"});
+}
+
+TEST(CaseFile, WrongTypeNamesExpectedAndGiven) {
+  expect_mentions(error_of("[field]\nN = \"ten\"\n"), {"field.N", "expected float", "\"ten\"", "string"});
+  expect_mentions(error_of("[domain]\nflowing_particles = 1.5\n"), {"domain.flowing_particles", "expected integer"});
+  expect_mentions(error_of("[field]\ng_extra = [0, 1]\n"), {"field.g_extra", "array of 3 floats"});
+}
+
+TEST(CaseFile, OutOfRangeValuesNameTheAllowedRange) {
+  expect_mentions(error_of("[material]\ndiameter = -1e-4\n"), {"material.diameter", "-0.0001", "out of range", "> 0"});
+  expect_mentions(error_of("[material]\nrestitution = 1.2\n"), {"material.restitution", "1.2", "(0, 1]"});
+  expect_mentions(error_of("[material]\nrestitution = 0\n"), {"material.restitution", "(0, 1]"});
+  expect_mentions(error_of("[field]\nslope_deg = 90\n"), {"field.slope_deg", "90", "(0, 90)"});
+  expect_mentions(error_of("[field]\nN = 0\n"), {"field.N", "out of range"});
+  expect_mentions(error_of("[field]\nsense = 2\n"), {"field.sense", "+1 or -1"});
+  expect_mentions(error_of("[field]\nscenario = \"coriolis\"\n"), {"field.scenario", "\"centrifugal+coriolis\""});
+}
+
+TEST(CaseFile, TimeStepAboveTenthOfCollisionTimeIsRefused) {
+  // Lightest pair: d(1-p) = 0.9e-4 m, m_eff = m/2; t_c = pi / sqrt(k/m_eff) / sqrt(1-alpha^2).
+  const double m = 2000 * M_PI / 6 * std::pow(0.9e-4, 3);
+  const double tc = contact::collision_time(100, m / 2, contact::damping_ratio_from_restitution(0.88));
+  EXPECT_NEAR(tc, 6.1434e-6, 1e-9);
+  EXPECT_TRUE(error_of("", {"run.dt=" + fmt::format("{:.6e}", tc / 11)}).empty());
+  expect_mentions(error_of("", {"run.dt=" + fmt::format("{:.6e}", tc / 9)}), {"run.dt", "above t_c/10"});
+}
+
+TEST(CaseFile, MoreParticlesThanFitAndTopWallBelowSampleAreRefused) {
+  expect_mentions(error_of("[domain]\nflowing_particles = 200000\n"), {"domain.top_wall_d", "below the sample"});
+  expect_mentions(error_of("[domain]\ntop_wall_d = 20\n"), {"domain.top_wall_d", "below the sample"});
+  expect_mentions(error_of("[domain]\ninsertion_fraction = 0.5\n"), {"domain.insertion_fraction", "(0, 0.35]"});
+}
+
+TEST(CaseFile, SyntaxErrorGivesLineAndColumn) {
+  expect_mentions(error_of("[material\n"), {"bad.toml:1:", "TOML syntax error"});
+}
+
+TEST(CaseFile, WrittenCaseReadsBackIdentically) {
+  const io::Case a = io::parse_case("[field]\nN = 7.5\nscenario = \"centrifugal\"\n", "a.toml");
+  const io::Case b = io::parse_case(io::case_to_toml(a), "b.toml");
+  EXPECT_EQ(io::case_to_toml(a), io::case_to_toml(b));
+  EXPECT_DOUBLE_EQ(b.field.N, 7.5);
+}
+
+TEST(CaseFile, DocsListEveryKey) {
+  std::ifstream in(std::string(CENTRIDEM_SOURCE_DIR) + "/docs/case-file.md");
+  ASSERT_TRUE(in) << "docs/case-file.md missing";
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(doc.find(io::case_keys_markdown()), std::string::npos)
+      << "docs/case-file.md is out of date: paste the output of `build/centridem keys --markdown`";
+}
+
+TEST(CommandLine, BadCaseExitsWithTwoAndWritesNothing) {
+  const auto dir = std::filesystem::temp_directory_path() / "centridem-test-badcase";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "bad.toml") << "[material]\nrestitution = 1.5\n"; }
+  const std::string cmd = std::string(CENTRIDEM_EXE) + " run " + (dir / "bad.toml").string() + " --out " +
+                          (dir / "out").string() + " 2>" + (dir / "err.txt").string();
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  std::ifstream err(dir / "err.txt");
+  const std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+  EXPECT_NE(message.find("material.restitution"), std::string::npos) << message;
+}
+
+TEST(CommandLine, VersionNamesTheCommit) {
+  const auto out = std::filesystem::temp_directory_path() / "centridem-version.txt";
+  ASSERT_EQ(std::system((std::string(CENTRIDEM_EXE) + " --version > " + out.string()).c_str()), 0);
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("centridem 0.", 0), 0u) << line;
+  EXPECT_NE(line.find("commit "), std::string::npos) << line;
+}
