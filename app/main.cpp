@@ -78,6 +78,7 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
   }
   fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g})\n", version, case_file.string(),
              c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N);
+  std::fflush(stdout);
   study::RunOptions opt;
   ProgressPrinter printer;
   opt.progress = [&](const study::Progress& p) { printer(p); };

@@ -38,7 +38,8 @@ def main(run_dir):
     ax[1].set_xlabel("u_x (m/s)")
     ax[1].legend(fontsize=8)
     ax[2].plot(prof["mu"], y, "k-")
-    ax[2].axvline(math.tan(math.radians(24)), color="grey", ls=":", label="tan 24 deg")
+    slope = summary["slope_deg"]
+    ax[2].axvline(math.tan(math.radians(slope)), color="grey", ls=":", label=f"tan {slope:g} deg")
     ax[2].set_xlim(0, 1)
     ax[2].set_xlabel("local friction mu(y)")
     ax[2].legend(fontsize=8)

@@ -1,8 +1,51 @@
 #include "centridem/engine/engine.hpp"
 
+#include <omp.h>
+
 #include <cmath>
 
 namespace centridem {
+
+namespace {
+
+// Below this many particles a parallel region costs more than it saves.
+constexpr std::size_t parallel_threshold = 512;
+
+// Pairs (i, j > i) of particle i that are in contact: visit(j, branch, force).
+template <class Visit>
+void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_t i, Visit&& visit) {
+  const Particles& p = sys.particles;
+  const auto& off = neighbors.offsets();
+  const auto& nb = neighbors.partners();
+  const Vec3 xi = p.position(i), vi = p.velocity(i), wi = p.spin(i);
+  const double ri = p.radius[i], inv_mi = p.inv_mass[i];
+  for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+    const std::size_t j = nb[k];
+    const Vec3 d = sys.box.minimum_image(p.position(j) - xi);
+    const double dist2 = norm2(d);
+    const double reach = ri + p.radius[j];
+    if (dist2 >= reach * reach) continue;
+    const double dist = std::sqrt(dist2);
+    const auto f = contact::pair_force(d / dist, reach - dist, ri, p.radius[j], vi, p.velocity(j), wi, p.spin(j),
+                                       contact::reduced_mass(inv_mi, p.inv_mass[j]), sys.material);
+    visit(j, d, f);
+  }
+}
+
+// Plane walls touching particle i: visit(wall, branch, force).
+template <class Visit>
+void visit_walls_of(const System& sys, std::size_t i, Visit&& visit) {
+  const Particles& p = sys.particles;
+  if (p.fixed[i]) return;
+  for (const PlaneWall& w : sys.walls) {
+    const double gap = dot(p.position(i) - w.point, w.normal);
+    if (gap >= p.radius[i]) continue;
+    const auto f = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i], sys.wall_material);
+    visit(w, -2.0 * gap * w.normal, f);
+  }
+}
+
+}  // namespace
 
 std::vector<PlaneWall> box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}, true}, {hi, {0, -1, 0}}, {lo, {0, 0, 1}}, {hi, {0, 0, -1}}};
@@ -35,7 +78,9 @@ void Engine::half_kick() {
   Particles& p = sys_.particles;
   const double h = 0.5 * sys_.dt;
   const Field& f = sys_.field;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_threshold)
+  for (std::size_t i = 0; i < n; ++i) {
     if (p.fixed[i]) continue;
     const Vec3 a = f.acceleration(p.position(i));
     p.vx[i] += h * (p.fx[i] * p.inv_mass[i] + a.x);
@@ -56,7 +101,9 @@ void Engine::rotate_half() {
   const double cv = std::cos(angle_v), sv = std::sin(angle_v);
   const double cw = std::cos(angle_w), sw = std::sin(angle_w);
   Particles& p = sys_.particles;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_threshold)
+  for (std::size_t i = 0; i < n; ++i) {
     if (p.fixed[i]) continue;
     const double vx = p.vx[i], vy = p.vy[i];
     p.vx[i] = cv * vx - sv * vy;
@@ -70,76 +117,89 @@ void Engine::rotate_half() {
 void Engine::drift() {
   Particles& p = sys_.particles;
   const double dt = sys_.dt;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_threshold)
+  for (std::size_t i = 0; i < n; ++i) {
     if (p.fixed[i]) continue;
     p.set_position(i, sys_.box.wrap(p.position(i) + dt * p.velocity(i)));
   }
 }
 
-// Visits every contact of the current state once: visit(i, j, branch, force) with
-// j == npos for a wall. The single place where contacts are found and their law evaluated.
-template <class Visit>
-void for_each_contact(const System& sys, const NeighborList& neighbors, Visit&& visit) {
-  const Particles& p = sys.particles;
-  const auto& off = neighbors.offsets();
-  const auto& nb = neighbors.partners();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3 xi = p.position(i);
-    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-      const std::size_t j = nb[k];
-      const Vec3 d = sys.box.minimum_image(p.position(j) - xi);
-      const double dist2 = norm2(d);
-      const double reach = p.radius[i] + p.radius[j];
-      if (dist2 >= reach * reach) continue;
-      const double dist = std::sqrt(dist2);
-      const auto f = contact::pair_force(d / dist, reach - dist, p.radius[i], p.radius[j], p.velocity(i),
-                                         p.velocity(j), p.spin(i), p.spin(j),
-                                         contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]), sys.material);
-      visit(i, j, d, f);
+// Each thread sums the pair forces of its static block of particles into its own buffer
+// and the buffers are added in thread order: no atomics, and for a given thread count the
+// same bits every run.
+void Engine::compute_forces() {
+  Particles& p = sys_.particles;
+  const std::size_t n = p.size();
+  const bool parallel = n > parallel_threshold;
+  const int threads = parallel ? omp_get_max_threads() : 1;
+  buffers_.resize(threads);
+#pragma omp parallel num_threads(threads) if (parallel)
+  {
+    ThreadForces& b = buffers_[omp_get_thread_num()];
+    b.reset(n);
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      visit_pairs_of(sys_, neighbors_, i, [&](std::size_t j, const Vec3&, const contact::Force& f) {
+        b.add(i, f.on_i, f.torque_i);
+        b.add(j, -f.on_i, f.torque_j);
+        if (p.fixed[j]) b.base -= f.on_i;
+        if (p.fixed[i]) b.base += f.on_i;
+        ++b.contacts;
+      });
     }
   }
-  for (const PlaneWall& w : sys.walls) {
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.fixed[i]) continue;
-      const double gap = dot(p.position(i) - w.point, w.normal);
-      if (gap >= p.radius[i]) continue;
-      const auto f = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i],
-                                         sys.wall_material);
-      visit(i, w.is_base ? ContactSample::base_wall : ContactSample::wall, -2.0 * gap * w.normal, f);
+  std::vector<Vec3> wall_base(threads);
+  std::vector<std::size_t> wall_contacts(threads, 0);
+#pragma omp parallel num_threads(threads) if (parallel)
+  {
+    const int t = omp_get_thread_num();
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double f[6] = {0, 0, 0, 0, 0, 0};
+      for (const ThreadForces& b : buffers_)
+        for (int c = 0; c < 6; ++c) f[c] += b.f[c][i];
+      if (p.fixed[i]) {
+        // Fixed particles never move; their entries would only mislead.
+        for (double& v : f) v = 0.0;
+      } else {
+        visit_walls_of(sys_, i, [&](const PlaneWall& w, const Vec3&, const contact::Force& wf) {
+          f[0] += wf.on_i.x; f[1] += wf.on_i.y; f[2] += wf.on_i.z;
+          f[3] += wf.torque_i.x; f[4] += wf.torque_i.y; f[5] += wf.torque_i.z;
+          if (w.is_base) wall_base[t] -= wf.on_i;
+          ++wall_contacts[t];
+        });
+      }
+      p.fx[i] = f[0]; p.fy[i] = f[1]; p.fz[i] = f[2];
+      p.tx[i] = f[3]; p.ty[i] = f[4]; p.tz[i] = f[5];
     }
+  }
+  base_force_ = {};
+  contact_count_ = 0;
+  for (int t = 0; t < threads; ++t) {
+    base_force_ += buffers_[t].base + wall_base[t];
+    contact_count_ += buffers_[t].contacts + wall_contacts[t];
   }
 }
 
-void Engine::compute_forces() {
-  Particles& p = sys_.particles;
-  p.clear_forces();
-  base_force_ = {};
-  contact_count_ = 0;
-  for_each_contact(sys_, neighbors_, [&](std::size_t i, std::size_t j, const Vec3&, const contact::Force& f) {
-    p.fx[i] += f.on_i.x; p.fy[i] += f.on_i.y; p.fz[i] += f.on_i.z;
-    p.tx[i] += f.torque_i.x; p.ty[i] += f.torque_i.y; p.tz[i] += f.torque_i.z;
-    ++contact_count_;
-    if (j >= ContactSample::wall) {
-      if (j == ContactSample::base_wall) base_force_ -= f.on_i;
-      return;
-    }
-    p.fx[j] -= f.on_i.x; p.fy[j] -= f.on_i.y; p.fz[j] -= f.on_i.z;
-    p.tx[j] += f.torque_j.x; p.ty[j] += f.torque_j.y; p.tz[j] += f.torque_j.z;
-    if (p.fixed[j]) base_force_ -= f.on_i;
-    if (p.fixed[i]) base_force_ += f.on_i;
-  });
-  // Fixed particles carry no force: they never move, and their entries would only mislead.
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (!p.fixed[i]) continue;
-    p.fx[i] = p.fy[i] = p.fz[i] = p.tx[i] = p.ty[i] = p.tz[i] = 0.0;
-  }
+void Engine::ThreadForces::reset(std::size_t n) {
+  for (auto& v : f) v.assign(n, 0.0);
+  base = {};
+  contacts = 0;
 }
 
 std::vector<ContactSample> Engine::contacts() const {
   std::vector<ContactSample> out;
-  for_each_contact(sys_, neighbors_, [&](std::size_t i, std::size_t j, const Vec3& branch, const contact::Force& f) {
-    out.push_back({i, j, branch, f.on_i});
-  });
+  for (std::size_t i = 0; i < sys_.particles.size(); ++i) {
+    visit_pairs_of(sys_, neighbors_, i, [&](std::size_t j, const Vec3& branch, const contact::Force& f) {
+      out.push_back({i, j, branch, f.on_i});
+    });
+  }
+  for (std::size_t i = 0; i < sys_.particles.size(); ++i) {
+    visit_walls_of(sys_, i, [&](const PlaneWall& w, const Vec3& branch, const contact::Force& f) {
+      out.push_back({i, w.is_base ? ContactSample::base_wall : ContactSample::wall, branch, f.on_i});
+    });
+  }
   return out;
 }
 

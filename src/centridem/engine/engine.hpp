@@ -45,8 +45,21 @@ class Engine {
   void rotate_half();
   void drift();
 
+  // One thread's share of the pair forces and torques (fx, fy, fz, tx, ty, tz).
+  struct ThreadForces {
+    std::vector<double> f[6];
+    Vec3 base{};
+    std::size_t contacts = 0;
+    void reset(std::size_t n);
+    void add(std::size_t i, const Vec3& force, const Vec3& torque) {
+      f[0][i] += force.x; f[1][i] += force.y; f[2][i] += force.z;
+      f[3][i] += torque.x; f[4][i] += torque.y; f[5][i] += torque.z;
+    }
+  };
+
   System& sys_;
   NeighborList neighbors_;
+  std::vector<ThreadForces> buffers_;
   Vec3 base_force_{};
   std::size_t contact_count_ = 0;
 };

@@ -5,11 +5,10 @@
 #include <string>
 #include <string_view>
 
+#include "centridem/core/constants.hpp"
 #include "centridem/core/vec3.hpp"
 
 namespace centridem {
-
-inline constexpr double standard_gravity = 9.81;  // g, m/s^2
 
 enum class Scenario { ng, centrifugal, centrifugal_coriolis };
 std::string_view scenario_name(Scenario);

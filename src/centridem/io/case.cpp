@@ -137,8 +137,9 @@ const std::vector<Key>& schema() {
                      [](Case& c, double v) { c.run.dt_fraction = v; }));
     k.push_back(real("run.skin_d", "d", 0.2, {0, 2, true, false}, "Verlet-list skin",
                      [](Case& c, double v) { c.run.skin_d = v; }));
-    k.push_back(real("run.settle_tolerance", "-", 1e-6, positive,
-                     "compaction ends when the kinetic energy per particle falls below this times m g d",
+    k.push_back(real("run.settle_tolerance", "-", 1e-4, positive,
+                     "compaction ends when the kinetic energy per particle falls below this times m g d "
+                     "(m of the mean particle, g cos zeta)",
                      [](Case& c, double v) { c.run.settle_tolerance = v; }));
     k.push_back(real("run.settle_max_time", "s", 2, positive, "longest compaction before giving up",
                      [](Case& c, double v) { c.run.settle_max_time = v; }));

@@ -48,6 +48,7 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["scenario"] = std::string(scenario_name(c.field.scenario));
   j["N"] = c.field.N;
   j["log_R_over_H0"] = c.field.log_R_over_H0;
+  j["slope_deg"] = c.field.slope_deg;
   j["mu_eff"] = number(r.mu_eff);
   j["basal_force_ratio"] = number(r.basal_force_ratio);
   j["phi_star"] = number(r.flow.phi_star);

@@ -9,12 +9,15 @@ namespace centridem {
 bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
   if (x0_.size() != p.size()) return true;
   const double limit2 = 0.25 * skin_ * skin_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+  bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > 512)
+  for (std::size_t i = 0; i < n; ++i) {
     if (p.fixed[i]) continue;
     const Vec3 d = box.minimum_image(Vec3{p.x[i] - x0_[i], p.y[i] - y0_[i], p.z[i] - z0_[i]});
-    if (norm2(d) > limit2) return true;
+    moved = moved || norm2(d) > limit2;
   }
-  return false;
+  return moved;
 }
 
 void NeighborList::build(const Particles& p, const Box& box) {

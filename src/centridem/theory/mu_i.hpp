@@ -1,4 +1,5 @@
 #pragma once
+#include "centridem/core/constants.hpp"
 // Continuum mu(I) theory for a steady chute flow at constant inertial number I
 // (PHYSICS.md section 6): the Bagnold profile, its three Coriolis-corrected variants and
 // the least-squares fits that turn a measured u_x(y) into I. SI units throughout; y is the
@@ -9,9 +10,6 @@
 #include <vector>
 
 namespace centridem::theory {
-
-/// Standard gravity g, m/s^2 (the value PHYSICS.md uses for N g).
-constexpr double standard_gravity = 9.81;
 
 /// What the profile formulas need to know about one flow.
 struct FlowParams {
