@@ -10,6 +10,7 @@
 
 #include "centridem/io/case.hpp"
 #include "centridem/io/outputs.hpp"
+#include "centridem/io/vtu.hpp"
 #include "centridem/study/case_info.hpp"
 #include "centridem/scenario/single_particle.hpp"
 #include "centridem/study/chute_run.hpp"
@@ -83,6 +84,14 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
   ProgressPrinter printer;
   opt.progress = [&](const study::Progress& p) { printer(p); };
   opt.packing_cache = out / "packing.bin";
+  io::PvdCollection pvd(out / "snapshots.pvd");
+  opt.snapshot = [&](const System& s) {
+    const fs::path rel = fmt::format("vtu/snapshot-{:06d}.vtu", pvd.entries().size());
+    fs::create_directories(out / "vtu");
+    io::write_vtu(out / rel, s.particles, s.time, io::build_stamp());
+    pvd.add(s.time, rel);
+    pvd.write();
+  };
   const study::ChuteResult r = study::run_chute(c, opt);
   io::write_run_outputs(out, c, r);
   if (c.output.plots) run_plots("plot_run.py", out);

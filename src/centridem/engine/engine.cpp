@@ -11,6 +11,25 @@ namespace {
 // Below this many particles a parallel region costs more than it saves.
 constexpr std::size_t parallel_threshold = 512;
 
+int thread_count(std::size_t n) { return n > parallel_threshold ? omp_get_max_threads() : 1; }
+
+// Runs body(thread, begin, end) over a fixed partition of [0, n) into contiguous blocks,
+// one per thread: the partition depends only on n and the thread count, so reductions
+// done in thread order give the same bits every run. One thread: no parallel region.
+template <class Body>
+void for_blocks(std::size_t n, int threads, Body&& body) {
+  if (threads <= 1) {
+    body(0, std::size_t{0}, n);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto T = static_cast<std::size_t>(omp_get_num_threads());
+    body(static_cast<int>(t), n * t / T, n * (t + 1) / T);
+  }
+}
+
 // Pairs (i, j > i) of particle i that are in contact: visit(j, branch, force).
 template <class Visit>
 void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_t i, Visit&& visit) {
@@ -79,8 +98,8 @@ void Engine::half_kick() {
   const double h = 0.5 * sys_.dt;
   const Field& f = sys_.field;
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static) if (n > parallel_threshold)
-  for (std::size_t i = 0; i < n; ++i) {
+  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
+  for (std::size_t i = begin; i < end; ++i) {
     if (p.fixed[i]) continue;
     const Vec3 a = f.acceleration(p.position(i));
     p.vx[i] += h * (p.fx[i] * p.inv_mass[i] + a.x);
@@ -90,6 +109,7 @@ void Engine::half_kick() {
     p.wy[i] += h * p.ty[i] * p.inv_inertia[i];
     p.wz[i] += h * p.tz[i] * p.inv_inertia[i];
   }
+  });
 }
 
 // Half of the step's Coriolis rotation, done exactly: velocities turn about e_z by
@@ -102,8 +122,8 @@ void Engine::rotate_half() {
   const double cw = std::cos(angle_w), sw = std::sin(angle_w);
   Particles& p = sys_.particles;
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static) if (n > parallel_threshold)
-  for (std::size_t i = 0; i < n; ++i) {
+  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
+  for (std::size_t i = begin; i < end; ++i) {
     if (p.fixed[i]) continue;
     const double vx = p.vx[i], vy = p.vy[i];
     p.vx[i] = cv * vx - sv * vy;
@@ -112,17 +132,19 @@ void Engine::rotate_half() {
     p.wx[i] = cw * wx - sw * wy;
     p.wy[i] = sw * wx + cw * wy;
   }
+  });
 }
 
 void Engine::drift() {
   Particles& p = sys_.particles;
   const double dt = sys_.dt;
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static) if (n > parallel_threshold)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.fixed[i]) continue;
-    p.set_position(i, sys_.box.wrap(p.position(i) + dt * p.velocity(i)));
-  }
+  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (p.fixed[i]) continue;
+      p.set_position(i, sys_.box.wrap(p.position(i) + dt * p.velocity(i)));
+    }
+  });
 }
 
 // Each thread sums the pair forces of its static block of particles into its own buffer
@@ -131,15 +153,12 @@ void Engine::drift() {
 void Engine::compute_forces() {
   Particles& p = sys_.particles;
   const std::size_t n = p.size();
-  const bool parallel = n > parallel_threshold;
-  const int threads = parallel ? omp_get_max_threads() : 1;
+  const int threads = thread_count(n);
   buffers_.resize(threads);
-#pragma omp parallel num_threads(threads) if (parallel)
-  {
-    ThreadForces& b = buffers_[omp_get_thread_num()];
+  for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
+    ThreadForces& b = buffers_[t];
     b.reset(n);
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = begin; i < end; ++i) {
       visit_pairs_of(sys_, neighbors_, i, [&](std::size_t j, const Vec3&, const contact::Force& f) {
         b.add(i, f.on_i, f.torque_i);
         b.add(j, -f.on_i, f.torque_j);
@@ -148,14 +167,11 @@ void Engine::compute_forces() {
         ++b.contacts;
       });
     }
-  }
-  std::vector<Vec3> wall_base(threads);
-  std::vector<std::size_t> wall_contacts(threads, 0);
-#pragma omp parallel num_threads(threads) if (parallel)
-  {
-    const int t = omp_get_thread_num();
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+  });
+  // The threads' pair forces summed in thread order, plus the walls (each particle's own).
+  for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
+    ThreadForces& mine = buffers_[t];
+    for (std::size_t i = begin; i < end; ++i) {
       double f[6] = {0, 0, 0, 0, 0, 0};
       for (const ThreadForces& b : buffers_)
         for (int c = 0; c < 6; ++c) f[c] += b.f[c][i];
@@ -166,19 +182,19 @@ void Engine::compute_forces() {
         visit_walls_of(sys_, i, [&](const PlaneWall& w, const Vec3&, const contact::Force& wf) {
           f[0] += wf.on_i.x; f[1] += wf.on_i.y; f[2] += wf.on_i.z;
           f[3] += wf.torque_i.x; f[4] += wf.torque_i.y; f[5] += wf.torque_i.z;
-          if (w.is_base) wall_base[t] -= wf.on_i;
-          ++wall_contacts[t];
+          if (w.is_base) mine.base -= wf.on_i;
+          ++mine.contacts;
         });
       }
       p.fx[i] = f[0]; p.fy[i] = f[1]; p.fz[i] = f[2];
       p.tx[i] = f[3]; p.ty[i] = f[4]; p.tz[i] = f[5];
     }
-  }
+  });
   base_force_ = {};
   contact_count_ = 0;
-  for (int t = 0; t < threads; ++t) {
-    base_force_ += buffers_[t].base + wall_base[t];
-    contact_count_ += buffers_[t].contacts + wall_contacts[t];
+  for (const ThreadForces& b : buffers_) {
+    base_force_ += b.base;
+    contact_count_ += b.contacts;
   }
 }
 

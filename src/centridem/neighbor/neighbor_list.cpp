@@ -9,14 +9,19 @@ namespace centridem {
 bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
   if (x0_.size() != p.size()) return true;
   const double limit2 = 0.25 * skin_ * skin_;
+  auto moved_in = [&](std::size_t i) {
+    if (p.fixed[i]) return false;
+    const Vec3 d = box.minimum_image(Vec3{p.x[i] - x0_[i], p.y[i] - y0_[i], p.z[i] - z0_[i]});
+    return norm2(d) > limit2;
+  };
   const std::size_t n = p.size();
   bool moved = false;
-#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > 512)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.fixed[i]) continue;
-    const Vec3 d = box.minimum_image(Vec3{p.x[i] - x0_[i], p.y[i] - y0_[i], p.z[i] - z0_[i]});
-    moved = moved || norm2(d) > limit2;
+  if (n < 4096) {  // a parallel region would cost more than the loop
+    for (std::size_t i = 0; i < n && !moved; ++i) moved = moved_in(i);
+    return moved;
   }
+#pragma omp parallel for schedule(static) reduction(|| : moved)
+  for (std::size_t i = 0; i < n; ++i) moved = moved || moved_in(i);
   return moved;
 }
 

@@ -123,9 +123,19 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     return u;
   };
   sample_row();
+  const bool snapshots = opt.snapshot && c.output.vtu_interval > 0;
+  const long long snapshot_steps = snapshots ? std::max<long long>(1, std::llround(c.output.vtu_interval / s.dt)) : 0;
+  const long long flow_start = s.step;
+  auto maybe_snapshot = [&] {
+    if (snapshots && (s.step - flow_start) % snapshot_steps == 0) opt.snapshot(s);
+  };
+  maybe_snapshot();
   const double wait_limit = c.run.steady == "fixed" ? c.run.steady_time : c.run.max_flow_time;
   while (s.time < wait_limit - 0.5 * s.dt) {
-    engine.run(sample_steps);
+    for (long long k = 0; k < sample_steps; ++k) {
+      engine.step();
+      maybe_snapshot();
+    }
     h = snapshot_flow_height(c, s).h;
     const double u = sample_row();
     report("flow", s.time, wait_limit, u, r.timeseries.back().kinetic_energy);
@@ -153,6 +163,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double t_measure0 = s.time;
   for (long long k = 1; k <= measure_steps; ++k) {
     engine.step();
+    maybe_snapshot();
     force_sum += engine.base_force();
     if (k % snapshot_every == 0) {
       acc.add_snapshot(view_of(s.particles), contact_records(engine));

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "centridem/engine/system.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/measure/profiles.hpp"
 #include "centridem/theory/mu_i.hpp"
@@ -56,6 +57,8 @@ struct ChuteResult {
 struct RunOptions {
   std::filesystem::path packing_cache;  // save the settled packing here; "" = don't
   std::function<void(const Progress&)> progress;
+  // Called every output.vtu_interval of flow time (and at t = 0) with the current state.
+  std::function<void(const System&)> snapshot;
 };
 
 ChuteResult run_chute(const io::Case&, const RunOptions&);
