@@ -27,6 +27,7 @@ def main(out):
     ax[0].plot([-0.1, 0.1, 0.1, -0.1, -0.1], [-0.1, -0.1, 0.1, 0.1, -0.1], "k-", lw=1)
     ax[0].plot([0], [0], "k+")
     ax[0].set_aspect("equal")
+    ax[0].set_xticks([-0.1, -0.05, 0, 0.05, 0.1])
     ax[0].set_xlabel("x (m)")
     ax[0].set_ylabel("y (m)")
     ax[0].legend(fontsize=8, loc="lower left")
