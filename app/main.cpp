@@ -83,7 +83,8 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
   study::RunOptions opt;
   ProgressPrinter printer;
   opt.progress = [&](const study::Progress& p) { printer(p); };
-  opt.packing_cache = out / "packing.bin";
+  if (c.run.packing.empty()) opt.packing_cache = out / "packing.bin";
+  opt.final_state = out / "state.bin";
   io::PvdCollection pvd(out / "snapshots.pvd");
   opt.snapshot = [&](const System& s) {
     const fs::path rel = fmt::format("vtu/snapshot-{:06d}.vtu", pvd.entries().size());

@@ -160,8 +160,14 @@ const std::vector<Key>& schema() {
                         [](Case& c, long long v) { c.run.measure_snapshots = v; }));
     k.push_back(integer("run.threads", "-", 0, {0, 1024}, "OpenMP threads; 0 = all cores",
                         [](Case& c, long long v) { c.run.threads = v; }));
-    k.push_back(text("run.packing", "", {}, "saved settled packing to start from (path); empty = build one",
+    k.push_back(text("run.packing", "", {}, "saved settled packing (packing.bin of a run) to start from; empty = build one",
                      [](Case& c, const std::string& v) { c.run.packing = v; }));
+    k.push_back(text("run.start_state", "", {},
+                     "saved flowing state (state.bin of a run) to start the flow from; needs run.packing for H0",
+                     [](Case& c, const std::string& v) { c.run.start_state = v; }));
+    k.push_back(real("run.start_velocity_scale", "-", 1, positive,
+                     "factor on the start state's velocities and spins; sqrt(N_new/N_old) for Bagnold scaling",
+                     [](Case& c, double v) { c.run.start_velocity_scale = v; }));
     // output
     k.push_back(real("output.slab_width_d", "d", 0.25, {0, 5, true, false}, "profile slab width",
                      [](Case& c, double v) { c.output.slab_width_d = v; }));
@@ -330,6 +336,11 @@ void check_consistency(const Case& c, const std::string& source) {
                      "domain.insertion_fraction or the box lengths, or lower domain.flowing_particles",
                      c.domain.top_wall_d, c.domain.flowing_particles, c.domain.insertion_fraction,
                      c.domain.length_x_d, c.domain.length_z_d, needed / d));
+  for (const auto& [key, path] : {std::pair{"run.packing", c.run.packing}, std::pair{"run.start_state", c.run.start_state}})
+    if (!path.empty() && !std::filesystem::is_regular_file(path))
+      fail(source, key, fmt::format("file \"{}\" does not exist", path));
+  if (!c.run.start_state.empty() && c.run.packing.empty())
+    fail(source, "run.start_state", "needs run.packing too: H0 is measured on the settled packing");
   if (c.domain.length_z_d < 2.5 || c.domain.length_x_d < 2.5)
     fail(source, c.domain.length_z_d < 2.5 ? "domain.length_z_d" : "domain.length_x_d",
          "a periodic length below 2.5 d lets a particle touch its own image; allowed >= 2.5");
@@ -449,6 +460,7 @@ std::string case_to_toml(const Case& c) {
   put("run.steady_tolerance", r.steady_tolerance); put("run.steady_time", r.steady_time);
   put("run.max_flow_time", r.max_flow_time); put("run.measure_time", r.measure_time);
   put("run.measure_snapshots", r.measure_snapshots); put("run.threads", r.threads); put("run.packing", r.packing);
+  put("run.start_state", r.start_state); put("run.start_velocity_scale", r.start_velocity_scale);
   const auto& o = c.output;
   put("output.slab_width_d", o.slab_width_d); put("output.timeseries_interval", o.timeseries_interval);
   put("output.vtu_interval", o.vtu_interval); put("output.plots", o.plots);

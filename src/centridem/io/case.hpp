@@ -63,6 +63,8 @@ struct RunControl {
   long long measure_snapshots;
   long long threads;           // 0 = all cores
   std::string packing;         // a saved settled packing to load; "" = build one
+  std::string start_state;     // a saved flowing state to start the flow from; "" = from rest
+  double start_velocity_scale; // factor on the start state's velocities and spins
 };
 
 struct Output {

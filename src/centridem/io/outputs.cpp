@@ -69,6 +69,7 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["settle_time"] = r.settle_time;
   j["settled"] = r.settled;
   j["packing_loaded"] = r.packing_loaded;
+  j["started_from_state"] = r.started_from_state;
   j["omega"] = r.omega;
   j["R"] = r.R;
   j["R_over_h"] = r.R > 0 ? number(r.R / r.flow.h) : nlohmann::json(nullptr);

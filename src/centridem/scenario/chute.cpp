@@ -169,7 +169,7 @@ void apply_flow_field(System& s, const io::Case& c, double H0) {
 }
 
 namespace {
-constexpr char packing_magic[8] = {'C', 'D', 'E', 'M', 'P', 'K', '0', '1'};
+constexpr char packing_magic[8] = {'C', 'D', 'E', 'M', 'P', 'K', '0', '2'};
 }
 
 void save_packing(const System& s, const std::filesystem::path& file) {
@@ -179,7 +179,8 @@ void save_packing(const System& s, const std::filesystem::path& file) {
     const std::uint64_t n = s.particles.size();
     out.write(packing_magic, sizeof packing_magic);
     out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    for (const auto* v : {&s.particles.x, &s.particles.y, &s.particles.z, &s.particles.radius, &s.particles.mass})
+    const Particles& p = s.particles;
+    for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass})
       out.write(reinterpret_cast<const char*>(v->data()), static_cast<std::streamsize>(n * sizeof(double)));
     out.write(reinterpret_cast<const char*>(s.particles.fixed.data()), static_cast<std::streamsize>(n));
     if (!out) throw std::runtime_error("cannot write the packing " + tmp.string());
@@ -195,16 +196,23 @@ void load_packing(System& s, const std::filesystem::path& file) {
   in.read(reinterpret_cast<char*>(&n), sizeof n);
   if (!in || !std::equal(magic, magic + 8, packing_magic) || n > (1ull << 32))
     throw std::runtime_error(file.string() + ": not a centridem packing file");
-  std::vector<double> x(n), y(n), z(n), r(n), m(n);
+  std::vector<double> x(n), y(n), z(n), vx(n), vy(n), vz(n), wx(n), wy(n), wz(n), r(n), m(n);
   std::vector<std::uint8_t> fixed(n);
-  for (auto* v : {&x, &y, &z, &r, &m}) in.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(double)));
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &r, &m})
+    in.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(double)));
   in.read(reinterpret_cast<char*>(fixed.data()), static_cast<std::streamsize>(n));
   if (!in) throw std::runtime_error(file.string() + ": truncated packing file");
   s.particles = Particles{};
   for (std::size_t i = 0; i < n; ++i) {
     const double density = m[i] / sphere_mass(r[i], 1.0);
-    s.particles.add({x[i], y[i], z[i]}, r[i], density, fixed[i] != 0);
-    s.particles.mass[i] = m[i];  // keep the saved mass bit for bit
+    Particles& p = s.particles;
+    p.add({x[i], y[i], z[i]}, r[i], density, fixed[i] != 0);
+    // The saved mass bit for bit, not one recomputed through the density.
+    p.mass[i] = m[i];
+    p.inv_mass[i] = fixed[i] ? 0.0 : 1.0 / m[i];
+    p.inv_inertia[i] = fixed[i] ? 0.0 : 1.0 / sphere_inertia(m[i], r[i]);
+    p.set_velocity(i, {vx[i], vy[i], vz[i]});
+    p.set_spin(i, {wx[i], wy[i], wz[i]});
   }
 }
 

@@ -47,7 +47,9 @@ double kinetic_energy_per_flowing_particle(const Particles&);
 // Switches the settled sample to the case's field: R = H0 exp(log_R_over_H0).
 void apply_flow_field(System&, const io::Case&, double H0);
 
-// A settled packing, bit for bit: positions, radii and the fixed flags (velocities are zero).
+// A packing or flowing state, bit for bit: positions, velocities, spins, radii, masses and
+// fixed flags. Format: 8 bytes "CDEMPK02", uint64 n, then n doubles each of x, y, z, vx, vy,
+// vz, wx, wy, wz, radius, mass, then n bytes of fixed flags (native byte order).
 void save_packing(const System&, const std::filesystem::path&);
 void load_packing(System&, const std::filesystem::path&);
 

@@ -80,7 +80,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
 
   System s = scenario::build_chute(c);
   r.dt = s.dt;
-  const bool have_packing = !c.run.packing.empty() && std::filesystem::exists(c.run.packing);
+  const bool have_packing = !c.run.packing.empty();
   if (have_packing) {
     scenario::load_packing(s, c.run.packing);
     r.packing_loaded = true;
@@ -106,6 +106,14 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   r.flowing_mass = s.particles.flowing_mass();
   r.flowing_particles = static_cast<long long>(s.particles.flowing_count());
 
+  if (!c.run.start_state.empty()) {
+    scenario::load_packing(s, c.run.start_state);
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+      s.particles.set_velocity(i, c.run.start_velocity_scale * s.particles.velocity(i));
+      s.particles.set_spin(i, c.run.start_velocity_scale * s.particles.spin(i));
+    }
+    r.started_from_state = true;
+  }
   scenario::apply_flow_field(s, c, r.H0);
   r.omega = s.field.omega;
   r.R = s.field.rotating() ? r.H0 * std::exp(c.field.log_R_over_H0) : 0.0;
@@ -177,6 +185,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   }
   r.flow_time = s.time;
   r.steps = s.step;
+  if (!opt.final_state.empty()) scenario::save_packing(s, opt.final_state);
   r.basal_force = force_sum / static_cast<double>(measure_steps);
   r.profiles = acc.result();
   r.flow = measure::flow_height(r.profiles);

@@ -34,6 +34,7 @@ struct ChuteResult {
   double settle_time = 0;      // s of compaction
   bool settled = false;
   bool packing_loaded = false;
+  bool started_from_state = false;
   bool steady = false;
   double steady_time = 0;      // s after the field was switched on
   double flow_time = 0;        // s, total including measurement
@@ -56,6 +57,7 @@ struct ChuteResult {
 
 struct RunOptions {
   std::filesystem::path packing_cache;  // save the settled packing here; "" = don't
+  std::filesystem::path final_state;    // save the flowing state at the end here; "" = don't
   std::function<void(const Progress&)> progress;
   // Called every output.vtu_interval of flow time (and at t = 0) with the current state.
   std::function<void(const System&)> snapshot;
