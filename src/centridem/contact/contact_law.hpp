@@ -46,7 +46,8 @@ struct Force {
 inline Force pair_force(const Vec3& n, double xi, double r_i, double r_j, const Vec3& v_i, const Vec3& v_j,
                         const Vec3& w_i, const Vec3& w_j, double m_eff, const Material& mat) {
   const double overlap_rate = dot(v_i - v_j, n);
-  const double f_n = mat.stiffness * xi + 2.0 * mat.damping_ratio * std::sqrt(mat.stiffness * m_eff) * overlap_rate;
+  const double sqrt_km = std::sqrt(mat.stiffness * m_eff);
+  const double f_n = mat.stiffness * xi + 2.0 * mat.damping_ratio * sqrt_km * overlap_rate;
   const Vec3 l_i = (r_i - 0.5 * xi) * n;
   const Vec3 l_j = -(r_j - 0.5 * xi) * n;
   const Vec3 v_c = (v_i + cross(w_i, l_i)) - (v_j + cross(w_j, l_j));
@@ -54,7 +55,8 @@ inline Force pair_force(const Vec3& n, double xi, double r_i, double r_j, const 
   const double u_t_norm = norm(u_t);
   Vec3 f_t{};
   if (u_t_norm > 0.0) {
-    const double viscous = 2.0 * mat.tangential_damping * std::sqrt(2.0 / 7.0 * mat.stiffness * m_eff) * u_t_norm;
+    // sqrt(2/7) = 0.534522483824848...
+    const double viscous = 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km * u_t_norm;
     const double magnitude = std::min(mat.friction * std::abs(f_n), viscous);
     f_t = (-magnitude / u_t_norm) * u_t;
   }

@@ -13,17 +13,24 @@ struct Box {
 
   Vec3 length() const { return hi - lo; }
 
-  // The shortest image of a separation vector across the periodic directions.
+  // The shortest image of a separation vector across the periodic directions. Separations
+  // of wrapped positions are shorter than L, so the common case is a compare, not a division.
+  static double nearest_image(double d, double length) {
+    if (std::abs(d) <= 0.5 * length) return d;
+    return d - length * std::nearbyint(d / length);
+  }
   Vec3 minimum_image(Vec3 d) const {
     const Vec3 L = length();
-    if (periodic[0]) d.x -= L.x * std::nearbyint(d.x / L.x);
-    if (periodic[1]) d.y -= L.y * std::nearbyint(d.y / L.y);
-    if (periodic[2]) d.z -= L.z * std::nearbyint(d.z / L.z);
+    if (periodic[0]) d.x = nearest_image(d.x, L.x);
+    if (periodic[1]) d.y = nearest_image(d.y, L.y);
+    if (periodic[2]) d.z = nearest_image(d.z, L.z);
     return d;
   }
 
-  // Maps a position back into [lo, hi) along the periodic directions.
+  // Maps a position back into [lo, lo + length) along a periodic direction; a particle
+  // crosses at most one face per step, so this is a compare in the common case.
   static double wrap_coordinate(double v, double lo, double length) {
+    if (v >= lo && v < lo + length) return v;
     double w = v - length * std::floor((v - lo) / length);
     return w >= lo + length ? w - length : w;
   }
