@@ -1,0 +1,144 @@
+// The chute sample: same seed same packing, determinism, the static basal force balance,
+// packing files, and an end-to-end run writing every documented output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "centridem/io/case.hpp"
+#include "centridem/scenario/chute.hpp"
+
+using namespace centridem;
+
+namespace {
+
+// A small chute: 300 particles in a 6 d x 4 d box, quick to settle.
+io::Case small_case(std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets{"domain.length_x_d=6", "domain.length_z_d=4", "domain.flowing_particles=300",
+                                "domain.top_wall_d=60"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return io::parse_case("", "small.toml", sets);
+}
+
+bool same_bits(const Particles& a, const Particles& b) {
+  auto eq = [](const std::vector<double>& u, const std::vector<double>& v) {
+    return u.size() == v.size() && std::memcmp(u.data(), v.data(), u.size() * sizeof(double)) == 0;
+  };
+  return eq(a.x, b.x) && eq(a.y, b.y) && eq(a.z, b.z) && eq(a.vx, b.vx) && eq(a.vy, b.vy) && eq(a.vz, b.vz) &&
+         eq(a.wx, b.wx) && eq(a.wy, b.wy) && eq(a.wz, b.wz) && eq(a.radius, b.radius);
+}
+
+}  // namespace
+
+TEST(Chute, SameSeedSamePackingOtherSeedOtherPacking) {
+  const System a = scenario::build_chute(small_case());
+  const System b = scenario::build_chute(small_case());
+  const System c = scenario::build_chute(small_case({"run.seed=2"}));
+  EXPECT_TRUE(same_bits(a.particles, b.particles));
+  EXPECT_FALSE(same_bits(a.particles, c.particles));
+  EXPECT_EQ(a.particles.flowing_count(), 300u);
+  // The rough base: fixed particles within [0, 1.2 d], none overlapping another.
+  const double d = 1e-4;
+  std::size_t base = 0;
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    if (!a.particles.fixed[i]) continue;
+    ++base;
+    EXPECT_GE(a.particles.y[i] - a.particles.radius[i], -1e-15);
+    EXPECT_LE(a.particles.y[i] + a.particles.radius[i], 1.2 * d + 1e-15);
+  }
+  EXPECT_GT(base, 10u);  // 2D random sequential addition covers about 55% of the area
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (std::size_t j = i + 1; j < a.particles.size(); ++j)
+      ASSERT_GE(norm(a.box.minimum_image(a.particles.position(j) - a.particles.position(i))),
+                a.particles.radius[i] + a.particles.radius[j]);
+}
+
+TEST(Chute, SettledPileWeighsItsMassOnTheBase) {
+  // At rest under (0, -g cos zeta, 0) the base carries the whole weight and no shear.
+  const io::Case c = small_case({"run.settle_tolerance=1e-5"});
+  System s = scenario::build_chute(c);
+  Engine engine(s, c.run.skin_d * c.material.diameter);
+  const auto settled = scenario::settle(engine, c);
+  ASSERT_TRUE(settled.converged);
+  RecordProperty("settle_time", std::to_string(settled.time));
+  const double weight = s.particles.flowing_mass() * standard_gravity * std::cos(scenario::slope_radians(c));
+  Vec3 mean{};
+  const int steps = 20000;
+  for (int k = 0; k < steps; ++k) {
+    engine.step();
+    mean += engine.base_force() / steps;
+  }
+  EXPECT_NEAR(-mean.y / weight, 1.0, 1e-3);
+  EXPECT_LT(std::abs(mean.x) / weight, 1e-3);
+  EXPECT_LT(std::abs(mean.z) / weight, 1e-3);
+}
+
+TEST(Chute, SameCaseSameThreadsSameBits) {
+  const io::Case c = small_case();
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    auto run = [&] {
+      System s = scenario::build_chute(c);
+      Engine engine(s, c.run.skin_d * c.material.diameter);
+      engine.run(3000);
+      scenario::apply_flow_field(s, small_case({"field.N=20", "field.log_R_over_H0=3"}), 20 * c.material.diameter);
+      engine.refresh();
+      engine.run(2000);
+      return s.particles;
+    };
+    EXPECT_TRUE(same_bits(run(), run())) << threads << " threads";
+  }
+  omp_set_num_threads(omp_get_num_procs());
+}
+
+TEST(Chute, PackingFileRoundTripsBitForBit) {
+  const io::Case c = small_case();
+  System s = scenario::build_chute(c);
+  Engine engine(s, c.run.skin_d * c.material.diameter);
+  engine.run(500);  // moving, so velocities and spins are not zero
+  const auto file = std::filesystem::temp_directory_path() / "centridem-test-packing.bin";
+  scenario::save_packing(s, file);
+  System t = scenario::build_chute(small_case({"run.seed=5"}));
+  scenario::load_packing(t, file);
+  EXPECT_TRUE(same_bits(s.particles, t.particles));
+  EXPECT_EQ(s.particles.mass, t.particles.mass);
+  EXPECT_EQ(s.particles.inv_mass, t.particles.inv_mass);
+  EXPECT_EQ(s.particles.fixed, t.particles.fixed);
+  { std::ofstream(file, std::ios::binary) << "not a packing"; }
+  EXPECT_THROW(scenario::load_packing(t, file), std::runtime_error);
+  std::filesystem::remove(file);
+}
+
+TEST(CommandLine, TinyRunWritesEveryDocumentedOutput) {
+  const auto dir = std::filesystem::temp_directory_path() / "centridem-test-run";
+  std::filesystem::remove_all(dir);
+  const std::string cmd = std::string(CENTRIDEM_EXE) + " run " + CENTRIDEM_SOURCE_DIR +
+                          "/examples/quick.toml --out " + dir.string() +
+                          " --set domain.flowing_particles=150 --set domain.length_x_d=5 --set domain.length_z_d=3"
+                          " --set domain.top_wall_d=60 --set run.steady_time=0.004 --set run.measure_time=0.002"
+                          " --set run.measure_snapshots=4 --set output.vtu_interval=0.002 --set output.plots=false"
+                          " > " + (dir.string() + ".log") + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir.string() << ".log";
+  for (const char* f : {"summary.json", "profiles.csv", "timeseries.csv", "case.toml", "packing.bin", "state.bin",
+                        "snapshots.pvd"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  std::ifstream in(dir / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  for (const char* key : {"mu_eff", "basal_force_ratio", "phi_star", "flow_height_d", "H0_d", "surface_velocity",
+                          "u_star", "I_fit", "I_fit_r2", "steady_time", "particle_steps_per_second", "git_commit"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_GT(j["H0_d"].get<double>(), 5.0);
+  EXPECT_LT(j["H0_d"].get<double>(), 15.0);
+  EXPECT_EQ(j["fits"].size(), 4u);  // bagnold + three Coriolis models
+  // A second run into the same folder is refused without --force, and the folder kept.
+  const std::string again = std::string(CENTRIDEM_EXE) + " run " + CENTRIDEM_SOURCE_DIR + "/examples/quick.toml --out " +
+                            dir.string() + " > /dev/null 2>&1";
+  const int status = std::system(again.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
