@@ -75,9 +75,8 @@ double case_time_step(const io::Case& c) {
   return c.run.dt_fraction * tc;
 }
 
-System build_chute(const io::Case& c) {
-  const ChuteLayout layout = chute_layout(c);
-  const double d = layout.diameter, p = c.material.polydispersity;
+System chute_system(const io::Case& c) {
+  const double d = c.material.diameter;
   System s;
   s.box.lo = {0, 0, 0};
   s.box.hi = {c.domain.length_x_d * d, c.domain.top_wall_d * d, c.domain.length_z_d * d};
@@ -89,7 +88,13 @@ System build_chute(const io::Case& c) {
   s.field = uniform_field(0.0, 0.0);
   s.field.uniform = {0, -standard_gravity * std::cos(slope_radians(c)), 0};
   s.dt = case_time_step(c);
+  return s;
+}
 
+System build_chute(const io::Case& c) {
+  const ChuteLayout layout = chute_layout(c);
+  const double d = layout.diameter, p = c.material.polydispersity;
+  System s = chute_system(c);
   std::mt19937_64 rng(static_cast<std::uint64_t>(c.run.seed));
   auto radius = [&] { return 0.5 * d * (1 - p + 2 * p * uniform01(rng)); };
   Placer placer(s.box, d * (1 + p));

@@ -25,8 +25,11 @@ struct ChuteLayout {
 ChuteLayout chute_layout(const io::Case&);
 double slope_radians(const io::Case&);
 
-// Box, walls, material, base and randomly placed flowing particles at rest; the field is
-// the compaction field. Throws io::CaseError when the particles cannot be placed.
+// Box, walls, material, time step and the compaction field, with no particles yet
+// (for a run that loads a saved packing).
+System chute_system(const io::Case&);
+// chute_system plus the rough base and the randomly placed flowing particles at rest.
+// Throws io::CaseError when the particles cannot be placed.
 System build_chute(const io::Case&);
 
 // Time step of the case: run.dt, or run.dt_fraction of the shortest collision time.

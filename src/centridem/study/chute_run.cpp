@@ -78,9 +78,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double d = c.material.diameter;
   const auto layout = scenario::chute_layout(c);
 
-  System s = scenario::build_chute(c);
-  r.dt = s.dt;
   const bool have_packing = !c.run.packing.empty();
+  System s = have_packing ? scenario::chute_system(c) : scenario::build_chute(c);
+  r.dt = s.dt;
   if (have_packing) {
     scenario::load_packing(s, c.run.packing);
     r.packing_loaded = true;
