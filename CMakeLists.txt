@@ -38,7 +38,8 @@ if(CENTRIDEM_NATIVE)
 endif()
 target_link_libraries(centridem_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenMP::OpenMP_CXX)
 
-add_executable(centridem app/main.cpp)
+file(GLOB CENTRIDEM_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
+add_executable(centridem ${CENTRIDEM_APP_SOURCES})
 target_link_libraries(centridem PRIVATE centridem_lib CLI11::CLI11)
 set_target_properties(centridem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

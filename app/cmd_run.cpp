@@ -1,0 +1,129 @@
+// `centridem run CASE.toml --out DIR`: one chute case, its outputs and a summary.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+
+#include "command.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/io/outputs.hpp"
+#include "centridem/io/vtu.hpp"
+#include "centridem/study/chute_run.hpp"
+#include "centridem/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace centridem::app {
+
+namespace {
+
+// A progress line: redrawn in place on a terminal, a line every 5% in a log.
+class ProgressPrinter {
+ public:
+  ProgressPrinter() : tty_(isatty(fileno(stderr)) != 0) {}
+  void operator()(const study::Progress& p) {
+    const double fraction = p.phase_duration > 0 ? std::min(1.0, p.time / p.phase_duration) : 0.0;
+    const auto now = std::chrono::steady_clock::now();
+    if (p.phase != phase_) {
+      phase_ = p.phase;
+      phase_start_ = now;
+      next_log_ = 0.0;
+      if (tty_) std::fputc('\n', stderr);
+    }
+    const double elapsed = std::chrono::duration<double>(now - phase_start_).count();
+    const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0;
+    const std::string line =
+        fmt::format("{:<12} t = {:8.4f} s of {:g} s  {:5.1f}%  {:9.3g} steps/s  ETA {:6.0f} s  u_surface = {:.4g} m/s  KE = {:.3g} J",
+                    p.phase, p.time, p.phase_duration, 100 * fraction, p.steps_per_second, eta, p.surface_velocity,
+                    p.kinetic_energy);
+    if (tty_) {
+      fmt::print(stderr, "\r{}", line);
+    } else if (fraction >= next_log_) {
+      fmt::print(stderr, "{}\n", line);
+      next_log_ = fraction + 0.05;
+    }
+  }
+  ~ProgressPrinter() {
+    if (tty_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool tty_;
+  std::string phase_;
+  std::chrono::steady_clock::time_point phase_start_{};
+  double next_log_ = 0.0;
+};
+
+int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, const fs::path& out, bool force) {
+  const io::Case c = io::load_case(case_file, sets);
+  try {
+    io::prepare_output_folder(out, force);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return exit_bad_input;
+  }
+  fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g})\n", version, case_file.string(),
+             c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N);
+  std::fflush(stdout);
+  study::RunOptions opt;
+  ProgressPrinter printer;
+  opt.progress = [&](const study::Progress& p) { printer(p); };
+  if (c.run.packing.empty()) opt.packing_cache = out / "packing.bin";
+  opt.final_state = out / "state.bin";
+  io::PvdCollection pvd(out / "snapshots.pvd");
+  opt.snapshot = [&](const System& s) {
+    const fs::path rel = fmt::format("vtu/snapshot-{:06d}.vtu", pvd.entries().size());
+    fs::create_directories(out / "vtu");
+    io::write_vtu(out / rel, s.particles, s.time, io::build_stamp());
+    pvd.add(s.time, rel);
+    pvd.write();
+  };
+  const study::ChuteResult r = study::run_chute(c, opt);
+  io::write_run_outputs(out, c, r);
+  if (c.output.plots) run_plot_script("plot_run.py", out.string());
+  const double d = c.material.diameter;
+  fmt::print("\nsummary ({}):\n", scenario_name(c.field.scenario));
+  fmt::print("  H0 = {:.2f} d, h = {:.2f} d, phi* = {:.4f}\n", r.H0 / d, r.flow.h / d, r.flow.phi_star);
+  fmt::print("  steady: {} at t = {:.4f} s; measured over {:g} s\n", r.steady ? "yes" : "NO (max_flow_time reached)",
+             r.steady_time, c.run.measure_time);
+  fmt::print("  surface velocity u(h) = {:.5g} m/s, u* = {:.5g} m/s, Fr = {:.4g}\n", r.surface_velocity, r.u_star, r.froude);
+  fmt::print("  f_b/(m N g) = {:.4f}, mu_eff = {:.4f} (tan zeta = {:.4f})\n", r.basal_force_ratio, r.mu_eff,
+             std::tan(c.field.slope_deg * std::numbers::pi / 180));
+  fmt::print("  I_fit ({}) = {:.4g} +/- {:.2g}, R^2 = {:.4f}\n", r.headline_fit.model, r.headline_fit.I,
+             r.headline_fit.I_error, r.headline_fit.r2);
+  fmt::print("  {:.3g} particle-steps/s, wall time {:.1f} s\n", r.particle_steps_per_second, r.wall_time);
+  fmt::print("outputs in {}/ (summary.json, profiles.csv, timeseries.csv, case.toml{})\n", out.string(),
+             c.output.plots ? ", profiles.png, timeseries.png" : "");
+  return 0;
+}
+
+}  // namespace
+
+Action add_run_command(CLI::App& cli) {
+  struct Options {
+    fs::path case_file, out = "runs/out";
+    std::vector<std::string> sets;
+    bool force = false;
+  };
+  auto o = std::make_shared<Options>();
+  auto* run = cli.add_subcommand("run", "run a chute case");
+  run->add_option("case", o->case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("--out", o->out, "output folder (refused if not empty, unless --force)");
+  run->add_option("--set", o->sets, "override a key: --set field.N=20 (repeatable)");
+  run->add_flag("--force", o->force, "overwrite the results in a non-empty output folder");
+  return [o, run]() -> int { return *run ? cmd_run(o->case_file, o->sets, o->out, o->force) : -1; };
+}
+
+int run_plot_script(const char* script, const std::string& folder) {
+  const fs::path tool = fs::path(CENTRIDEM_SOURCE_DIR) / "tools" / script;
+  const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}'", tool.string(), folder);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) fmt::print(stderr, "warning: plotting failed ({}); the data files are complete\n", cmd);
+  return rc;
+}
+
+}  // namespace centridem::app
