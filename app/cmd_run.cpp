@@ -2,7 +2,9 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -58,13 +60,32 @@ class ProgressPrinter {
   double next_log_ = 0.0;
 };
 
-int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, const fs::path& out, bool force) {
+std::atomic<bool> stop_signal{false};
+extern "C" void on_stop_signal(int) { stop_signal = true; }
+
+int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path out, bool force,
+            const fs::path& resume_dir, double checkpoint_interval) {
+  const bool resume = !resume_dir.empty();
+  if (resume) {
+    // The case as it was run, written at the start: overrides were applied then.
+    if (!sets.empty() || !case_file.empty())
+      throw io::CaseError("--resume takes the case from DIR/case.toml: give no case file and no --set");
+    out = resume_dir;
+    case_file = out / "case.toml";
+    if (!fs::exists(out / "checkpoint.bin"))
+      throw io::CaseError(fmt::format("{}: no checkpoint.bin to resume from", out.string()));
+  } else if (case_file.empty()) {
+    throw io::CaseError("run: give a case file (or --resume DIR)");
+  }
   const io::Case c = io::load_case(case_file, sets);
-  try {
-    io::prepare_output_folder(out, force);
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return exit_bad_input;
+  if (!resume) {
+    try {
+      io::prepare_output_folder(out, force);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "error: {}\n", e.what());
+      return exit_bad_input;
+    }
+    io::write_case_file(out / "case.toml", c);
   }
   fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g})\n", version, case_file.string(),
              c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N);
@@ -74,6 +95,12 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
   opt.progress = [&](const study::Progress& p) { printer(p); };
   if (c.run.packing.empty()) opt.packing_cache = out / "packing.bin";
   opt.final_state = out / "state.bin";
+  opt.checkpoint = out / "checkpoint.bin";
+  opt.checkpoint_wall_interval = checkpoint_interval;
+  opt.resume = resume;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  opt.stop_requested = [] { return stop_signal.load(); };
   io::PvdCollection pvd(out / "snapshots.pvd");
   opt.snapshot = [&](const System& s) {
     const fs::path rel = fmt::format("vtu/snapshot-{:06d}.vtu", pvd.entries().size());
@@ -82,7 +109,13 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
     pvd.add(s.time, rel);
     pvd.write();
   };
-  const study::ChuteResult r = study::run_chute(c, opt);
+  study::ChuteResult r;
+  try {
+    r = study::run_chute(c, opt);
+  } catch (const study::Interrupted& e) {
+    fmt::print(stderr, "\n{}\nresume with: centridem run --resume {}\n", e.what(), out.string());
+    return exit_interrupted;
+  }
   io::write_run_outputs(out, c, r);
   if (c.output.plots) run_plot_script("plot_run.py", out.string());
   const double d = c.material.diameter;
@@ -105,17 +138,24 @@ int cmd_run(const fs::path& case_file, const std::vector<std::string>& sets, con
 
 Action add_run_command(CLI::App& cli) {
   struct Options {
-    fs::path case_file, out = "runs/out";
+    fs::path case_file, out = "runs/out", resume;
     std::vector<std::string> sets;
     bool force = false;
+    double checkpoint_interval = 600;
   };
   auto o = std::make_shared<Options>();
   auto* run = cli.add_subcommand("run", "run a chute case");
-  run->add_option("case", o->case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("case", o->case_file, "case file (TOML)")->check(CLI::ExistingFile);
   run->add_option("--out", o->out, "output folder (refused if not empty, unless --force)");
   run->add_option("--set", o->sets, "override a key: --set field.N=20 (repeatable)");
   run->add_flag("--force", o->force, "overwrite the results in a non-empty output folder");
-  return [o, run]() -> int { return *run ? cmd_run(o->case_file, o->sets, o->out, o->force) : -1; };
+  run->add_option("--resume", o->resume, "continue the interrupted run in this folder from its checkpoint")
+      ->check(CLI::ExistingDirectory);
+  run->add_option("--checkpoint-interval", o->checkpoint_interval, "wall seconds between checkpoints during the flow")
+      ->check(CLI::PositiveNumber);
+  return [o, run]() -> int {
+    return *run ? cmd_run(o->case_file, o->sets, o->out, o->force, o->resume, o->checkpoint_interval) : -1;
+  };
 }
 
 int run_plot_script(const char* script, const std::string& folder) {

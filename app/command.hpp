@@ -9,6 +9,8 @@ namespace centridem::app {
 
 // Exit codes: 0 success, 1 run-time failure, 2 bad input (nothing was written).
 inline constexpr int exit_bad_input = 2;
+// A run stopped by SIGINT/SIGTERM after writing a checkpoint.
+inline constexpr int exit_interrupted = 3;
 
 using Action = std::function<int()>;
 

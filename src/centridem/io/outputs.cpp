@@ -125,8 +125,11 @@ std::string timeseries_csv(const study::ChuteResult& r) {
   return s;
 }
 
+void write_case_file(const std::filesystem::path& file, const Case& c) {
+  write_file_atomic(file, fmt::format("# {}\n{}\n", build_stamp(), case_to_toml(c)));
+}
+
 void write_run_outputs(const std::filesystem::path& dir, const Case& c, const study::ChuteResult& r) {
-  write_file_atomic(dir / "case.toml", fmt::format("# {}\n{}\n", build_stamp(), case_to_toml(c)));
   write_file_atomic(dir / "profiles.csv", profiles_csv(c, r));
   write_file_atomic(dir / "timeseries.csv", timeseries_csv(r));
   write_file_atomic(dir / "summary.json", summary_json(c, r).dump(2) + "\n");

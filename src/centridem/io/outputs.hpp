@@ -24,6 +24,9 @@ nlohmann::json summary_json(const Case&, const study::ChuteResult&);
 std::string profiles_csv(const Case&, const study::ChuteResult&);
 std::string timeseries_csv(const study::ChuteResult&);
 
+// The case as run, with a version header; `centridem run` reads it back on --resume.
+void write_case_file(const std::filesystem::path& file, const Case&);
+
 void write_run_outputs(const std::filesystem::path& dir, const Case&, const study::ChuteResult&);
 
 }  // namespace centridem::io

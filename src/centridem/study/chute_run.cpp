@@ -1,10 +1,13 @@
 #include "centridem/study/chute_run.hpp"
 
+#include <fmt/format.h>
 #include <omp.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
+#include "centridem/io/binary.hpp"
 #include "centridem/scenario/chute.hpp"
 
 namespace centridem::study {
@@ -71,96 +74,206 @@ double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::strin
   return std::nan("");
 }
 
+namespace {
+
+// What the flow loop carries from one sample to the next (the steady-state detector).
+struct FlowDetector {
+  double h = 0;                // m, flow height of the last snapshot
+  double window_sum = 0;       // m/s, sum of surface velocities in the current window
+  int in_window = 0;
+  double previous_window = std::nan("");
+  bool done = false;           // steady decided (or time limit reached): measure next
+};
+
+constexpr char checkpoint_magic[9] = "CDEMCK01";
+
+void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ChuteResult& r,
+                     const FlowDetector& f, const System& s) {
+  io::BinaryWriter w;
+  w.put_string(io::case_to_toml(c));
+  w.put<std::int32_t>(omp_get_max_threads());
+  w.put(r.H0); w.put(r.settle_time); w.put(r.settled); w.put(r.packing_loaded); w.put(r.started_from_state);
+  w.put(r.steady); w.put(r.steady_time); w.put(r.flowing_mass); w.put(r.flowing_particles);
+  w.put_vector(r.timeseries);
+  w.put(f);
+  w.put(s.time); w.put(s.step);
+  const Particles& p = s.particles;
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                        &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
+    w.put_vector(*v);
+  w.put_vector(p.fixed);
+  w.write(file, checkpoint_magic);
+}
+
+// Restores what save_checkpoint wrote; the forces too, so the next step is bit for bit the
+// one an uninterrupted run would take.
+void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ChuteResult& r, FlowDetector& f,
+                     System& s) {
+  io::BinaryReader in(file, checkpoint_magic);
+  if (in.get_string() != io::case_to_toml(c))
+    throw std::runtime_error(file.string() + " belongs to another case (its case.toml differs)");
+  const auto threads = in.get<std::int32_t>();
+  if (threads != omp_get_max_threads())
+    std::fprintf(stderr, "note: the checkpoint was written with %d threads, resuming with %d: the result will not be "
+                 "bit-identical to an uninterrupted run\n", threads, omp_get_max_threads());
+  r.H0 = in.get<double>(); r.settle_time = in.get<double>(); r.settled = in.get<bool>();
+  r.packing_loaded = in.get<bool>(); r.started_from_state = in.get<bool>();
+  r.steady = in.get<bool>(); r.steady_time = in.get<double>(); r.flowing_mass = in.get<double>();
+  r.flowing_particles = in.get<long long>();
+  r.timeseries = in.get_vector<TimeseriesRow>();
+  f = in.get<FlowDetector>();
+  s.time = in.get<double>(); s.step = in.get<long long>();
+  Particles& p = s.particles;
+  for (auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
+                  &p.tz, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
+    *v = in.get_vector<double>();
+  p.fixed = in.get_vector<std::uint8_t>();
+  const std::size_t n = p.x.size();
+  for (const auto* v : {&p.vz, &p.tz, &p.inv_inertia})
+    if (v->size() != n) throw std::runtime_error(file.string() + " is inconsistent (array sizes differ)");
+  if (p.fixed.size() != n || !in.at_end()) throw std::runtime_error(file.string() + " is inconsistent");
+}
+
+}  // namespace
+
 ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   if (c.run.threads > 0) omp_set_num_threads(static_cast<int>(c.run.threads));
   const auto t_start = Clock::now();
   ChuteResult r;
   const double d = c.material.diameter;
   const auto layout = scenario::chute_layout(c);
+  FlowDetector flow;
+  const bool checkpoints = !opt.checkpoint.empty();
 
-  const bool have_packing = !c.run.packing.empty();
+  const bool have_packing = !c.run.packing.empty() || opt.resume;
   System s = have_packing ? scenario::chute_system(c) : scenario::build_chute(c);
   r.dt = s.dt;
-  if (have_packing) {
-    scenario::load_packing(s, c.run.packing);
-    r.packing_loaded = true;
-    r.settled = true;
-  }
-  Engine engine(s, c.run.skin_d * d);
   auto report = [&](const std::string& phase, double t, double duration, double u, double ke) {
     if (!opt.progress) return;
     const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
     opt.progress({phase, t, duration, wall > 0 ? static_cast<double>(s.step) / wall : 0.0, u, ke});
   };
-  if (!have_packing) {
-    const auto settled = scenario::settle(engine, c, [&](double t, double ke) { report("compaction", t, c.run.settle_max_time, 0, ke); });
-    r.settle_time = settled.time;
-    r.settled = settled.converged;
-    for (std::size_t i = 0; i < s.particles.size(); ++i) {
-      s.particles.set_velocity(i, {});
-      s.particles.set_spin(i, {});
+  std::vector<double> saved_forces[6];
+  if (opt.resume) {
+    // A damaged checkpoint is refused, never half-loaded; the previous one is the fallback.
+    try {
+      load_checkpoint(opt.checkpoint, c, r, flow, s);
+    } catch (const std::runtime_error& e) {
+      const std::filesystem::path previous = opt.checkpoint.string() + ".prev";
+      if (!std::filesystem::exists(previous)) throw;
+      std::fprintf(stderr, "warning: %s; resuming from the previous checkpoint %s\n", e.what(), previous.c_str());
+      r = ChuteResult{};
+      r.dt = s.dt;
+      load_checkpoint(previous, c, r, flow, s);
     }
-    if (!opt.packing_cache.empty()) scenario::save_packing(s, opt.packing_cache);
+    const Particles& p = s.particles;
+    int k = 0;
+    for (const auto* v : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz}) saved_forces[k++] = *v;
+    scenario::apply_flow_field(s, c, r.H0);
+  } else if (!c.run.packing.empty()) {
+    scenario::load_packing(s, c.run.packing);
+    r.packing_loaded = true;
+    r.settled = true;
   }
-  r.H0 = snapshot_flow_height(c, s).h;
-  r.flowing_mass = s.particles.flowing_mass();
-  r.flowing_particles = static_cast<long long>(s.particles.flowing_count());
-
-  if (!c.run.start_state.empty()) {
-    scenario::load_packing(s, c.run.start_state);
-    for (std::size_t i = 0; i < s.particles.size(); ++i) {
-      s.particles.set_velocity(i, c.run.start_velocity_scale * s.particles.velocity(i));
-      s.particles.set_spin(i, c.run.start_velocity_scale * s.particles.spin(i));
+  Engine engine(s, c.run.skin_d * d);
+  if (opt.resume) {
+    Particles& p = s.particles;
+    int k = 0;
+    for (auto* v : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz}) *v = std::move(saved_forces[k++]);
+  } else {
+    if (!have_packing) {
+      const auto settled = scenario::settle(engine, c, [&](double t, double ke) {
+        report("compaction", t, c.run.settle_max_time, 0, ke);
+      });
+      r.settle_time = settled.time;
+      r.settled = settled.converged;
+      for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        s.particles.set_velocity(i, {});
+        s.particles.set_spin(i, {});
+      }
+      if (!opt.packing_cache.empty()) scenario::save_packing(s, opt.packing_cache);
     }
-    r.started_from_state = true;
+    r.H0 = snapshot_flow_height(c, s).h;
+    r.flowing_mass = s.particles.flowing_mass();
+    r.flowing_particles = static_cast<long long>(s.particles.flowing_count());
+    if (!c.run.start_state.empty()) {
+      scenario::load_packing(s, c.run.start_state);
+      for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        s.particles.set_velocity(i, c.run.start_velocity_scale * s.particles.velocity(i));
+        s.particles.set_spin(i, c.run.start_velocity_scale * s.particles.spin(i));
+      }
+      r.started_from_state = true;
+    }
+    scenario::apply_flow_field(s, c, r.H0);
+    s.time = 0;
+    engine.refresh();
+    flow.h = r.H0;
   }
-  scenario::apply_flow_field(s, c, r.H0);
   r.omega = s.field.omega;
   r.R = s.field.rotating() ? r.H0 * std::exp(c.field.log_R_over_H0) : 0.0;
-  s.time = 0;
-  engine.refresh();
 
   // Flow until steady: surface velocity averaged over consecutive windows.
   const long long sample_steps = std::max<long long>(1, std::llround(c.output.timeseries_interval / s.dt));
   const int samples_per_window = std::max(1, static_cast<int>(std::lround(c.run.steady_window / c.output.timeseries_interval)));
-  double h = r.H0, window_sum = 0, previous_window = std::nan("");
-  int in_window = 0;
   auto sample_row = [&] {
-    const double u = top_velocity(s, layout.base_top, h, d);
+    const double u = top_velocity(s, layout.base_top, flow.h, d);
     r.timeseries.push_back({s.time, scenario::kinetic_energy_per_flowing_particle(s.particles), u, engine.base_force()});
     return u;
   };
-  sample_row();
   const bool snapshots = opt.snapshot && c.output.vtu_interval > 0;
   const long long snapshot_steps = snapshots ? std::max<long long>(1, std::llround(c.output.vtu_interval / s.dt)) : 0;
-  const long long flow_start = s.step;
+  const long long flow_start = s.step - std::llround(s.time / s.dt);
   auto maybe_snapshot = [&] {
     if (snapshots && (s.step - flow_start) % snapshot_steps == 0) opt.snapshot(s);
   };
-  maybe_snapshot();
+  auto last_checkpoint = Clock::now();
+  auto checkpoint_now = [&] {
+    if (!checkpoints) return;
+    save_checkpoint(opt.checkpoint, c, r, flow, s);
+    last_checkpoint = Clock::now();
+  };
+  if (!opt.resume) {
+    sample_row();
+    maybe_snapshot();
+    checkpoint_now();
+  }
   const double wait_limit = c.run.steady == "fixed" ? c.run.steady_time : c.run.max_flow_time;
-  while (s.time < wait_limit - 0.5 * s.dt) {
+  const bool resumed_in_measurement = opt.resume && flow.done;
+  while (!flow.done && s.time < wait_limit - 0.5 * s.dt) {
     for (long long k = 0; k < sample_steps; ++k) {
       engine.step();
       maybe_snapshot();
     }
-    h = snapshot_flow_height(c, s).h;
+    flow.h = snapshot_flow_height(c, s).h;
     const double u = sample_row();
     report("flow", s.time, wait_limit, u, r.timeseries.back().kinetic_energy);
-    if (c.run.steady == "fixed") continue;
-    window_sum += u;
-    if (++in_window < samples_per_window) continue;
-    const double mean = window_sum / in_window;
-    window_sum = 0;
-    in_window = 0;
-    if (std::isfinite(previous_window) && std::abs(mean - previous_window) < c.run.steady_tolerance * std::abs(mean)) {
-      r.steady = true;
-      break;
+    if (c.run.steady == "detect") {
+      flow.window_sum += u;
+      if (++flow.in_window == samples_per_window) {
+        const double mean = flow.window_sum / flow.in_window;
+        flow.window_sum = 0;
+        flow.in_window = 0;
+        if (std::isfinite(flow.previous_window) &&
+            std::abs(mean - flow.previous_window) < c.run.steady_tolerance * std::abs(mean)) {
+          r.steady = true;
+          flow.done = true;
+        }
+        flow.previous_window = mean;
+      }
     }
-    previous_window = mean;
+    if (opt.stop_requested && opt.stop_requested()) {
+      checkpoint_now();
+      throw Interrupted(fmt::format("interrupted at t = {:.5g} s of flow; checkpoint written", s.time));
+    }
+    if (checkpoints && std::chrono::duration<double>(Clock::now() - last_checkpoint).count() > opt.checkpoint_wall_interval)
+      checkpoint_now();
   }
-  if (c.run.steady == "fixed") r.steady = true;
-  r.steady_time = s.time;
+  if (!resumed_in_measurement) {
+    flow.done = true;
+    if (c.run.steady == "fixed") r.steady = true;
+    r.steady_time = s.time;
+    checkpoint_now();
+  }
 
   // Measurement: profiles from snapshots, basal force averaged over every step.
   measure::ProfileAccumulator acc(grid_of(c, s));
@@ -170,6 +283,8 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   double contacts_sum = 0;
   const double t_measure0 = s.time;
   for (long long k = 1; k <= measure_steps; ++k) {
+    if (k % sample_steps == 0 && opt.stop_requested && opt.stop_requested())
+      throw Interrupted("interrupted during the measurement; the checkpoint at its start is kept");
     engine.step();
     maybe_snapshot();
     force_sum += engine.base_force();
@@ -178,7 +293,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
       contacts_sum += static_cast<double>(engine.contact_count());
     }
     if (k % sample_steps == 0) {
-      h = snapshot_flow_height(c, s).h;
+      flow.h = snapshot_flow_height(c, s).h;
       const double u = sample_row();
       report("measurement", s.time - t_measure0, c.run.measure_time, u, r.timeseries.back().kinetic_energy);
     }

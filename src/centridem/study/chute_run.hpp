@@ -3,6 +3,7 @@
 // field switched on, flow until steady, averaged measurements, theory fits.
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,20 @@ struct RunOptions {
   std::function<void(const Progress&)> progress;
   // Called every output.vtu_interval of flow time (and at t = 0) with the current state.
   std::function<void(const System&)> snapshot;
+  // Checkpoints (io/binary.hpp format, the previous one kept as .prev): at the start of the
+  // flow, every checkpoint_wall_interval seconds of wall time during the flow, and at the
+  // start of the measurement. "" = none.
+  std::filesystem::path checkpoint;
+  double checkpoint_wall_interval = 600.0;  // s
+  bool resume = false;                      // continue from `checkpoint`
+  // Polled between samples; when it returns true the run writes a checkpoint and throws
+  // Interrupted (SIGINT/SIGTERM handling lives in the caller).
+  std::function<bool()> stop_requested;
+};
+
+// Thrown when stop_requested() asked the run to stop; a checkpoint has been written.
+struct Interrupted : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 ChuteResult run_chute(const io::Case&, const RunOptions&);

@@ -1,0 +1,79 @@
+#pragma once
+// Little helpers for versioned binary files with a trailing checksum (checkpoints): values
+// are appended to a byte buffer, the file is written atomically (temporary file, fsync,
+// rename), and a reader refuses a file whose checksum, magic or length is wrong.
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace centridem::io {
+
+// FNV-1a, 64 bit: enough to catch truncation and flipped bytes, not an adversary.
+std::uint64_t fnv1a(const void* data, std::size_t size);
+
+class BinaryWriter {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const char*>(&v);
+    bytes_.insert(bytes_.end(), p, p + sizeof(T));
+  }
+  template <class T>
+  void put_vector(const std::vector<T>& v) {
+    put<std::uint64_t>(v.size());
+    const auto* p = reinterpret_cast<const char*>(v.data());
+    bytes_.insert(bytes_.end(), p, p + v.size() * sizeof(T));
+  }
+  void put_string(const std::string& s) { put_vector(std::vector<char>(s.begin(), s.end())); }
+  // Writes magic + payload + checksum to `file` atomically, keeping the previous file as
+  // `file.prev`.
+  void write(const std::filesystem::path& file, const char (&magic)[9]) const;
+
+ private:
+  std::vector<char> bytes_;
+};
+
+class BinaryReader {
+ public:
+  // Reads and verifies a file written by BinaryWriter::write; throws std::runtime_error
+  // naming the file and what is wrong.
+  BinaryReader(const std::filesystem::path& file, const char (&magic)[9]);
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v;
+    take(&v, sizeof(T));
+    return v;
+  }
+  template <class T>
+  std::vector<T> get_vector() {
+    const auto n = get<std::uint64_t>();
+    if (n > (bytes_.size() - pos_) / sizeof(T)) fail("a length runs past the end");
+    std::vector<T> v(n);
+    take(v.data(), n * sizeof(T));
+    return v;
+  }
+  std::string get_string() {
+    const auto v = get_vector<char>();
+    return {v.begin(), v.end()};
+  }
+  bool at_end() const { return pos_ == bytes_.size(); }
+
+ private:
+  void take(void* out, std::size_t n) {
+    if (n > bytes_.size() - pos_) fail("truncated");
+    std::memcpy(out, bytes_.data() + pos_, n);
+    pos_ += n;
+  }
+  [[noreturn]] void fail(const std::string& what) const;
+
+  std::filesystem::path file_;
+  std::vector<char> bytes_;
+  std::size_t pos_ = 0;
+};
+
+}  // namespace centridem::io

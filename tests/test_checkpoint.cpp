@@ -1,0 +1,185 @@
+// Checkpoints: an interrupted run resumed from its checkpoint ends bit for bit where an
+// uninterrupted one does; damaged checkpoints are refused and the previous one is used.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include "centridem/io/binary.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/scenario/chute.hpp"
+#include "centridem/study/chute_run.hpp"
+
+using namespace centridem;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> tiny_box{"domain.flowing_particles=150", "domain.length_x_d=5",
+                                        "domain.length_z_d=3", "domain.top_wall_d=60"};
+
+// One settled packing for every test here: compaction is the slow part and not under test.
+struct TemporaryFile {
+  fs::path path;
+  ~TemporaryFile() { fs::remove(path); }
+};
+
+const fs::path& shared_packing() {
+  static const TemporaryFile file{[] {
+    // One file per process: ctest runs the tests of this file in parallel processes.
+    const fs::path f = fs::temp_directory_path() / ("centridem-test-ckpt-packing-" + std::to_string(getpid()) + ".bin");
+    const io::Case c = io::parse_case("", "tiny.toml", tiny_box);
+    System s = scenario::build_chute(c);
+    Engine engine(s, c.run.skin_d * c.material.diameter);
+    scenario::settle(engine, c);
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+      s.particles.set_velocity(i, {});
+      s.particles.set_spin(i, {});
+    }
+    scenario::save_packing(s, f);
+    return f;
+  }()};
+  return file.path;
+}
+
+io::Case tiny_case() {
+  auto sets = tiny_box;
+  sets.insert(sets.end(), {"field.N=20", "field.log_R_over_H0=3", "run.steady=fixed", "run.steady_time=0.006",
+                           "run.measure_time=0.002", "run.measure_snapshots=4", "run.packing=" + shared_packing().string()});
+  return io::parse_case("", "tiny.toml", sets);
+}
+
+std::string bytes_of(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+}  // namespace
+
+TEST(Checkpoint, InterruptedRunResumesBitForBit) {
+  const io::Case c = tiny_case();
+  const auto dir = fresh_dir("centridem-test-ckpt");
+  study::RunOptions whole;
+  whole.final_state = dir / "whole.bin";
+  const auto reference = study::run_chute(c, whole);
+
+  study::RunOptions first;
+  first.checkpoint = dir / "checkpoint.bin";
+  first.final_state = dir / "resumed.bin";
+  int polls = 0;
+  first.stop_requested = [&] { return ++polls == 2; };  // stop in the middle of the flow
+  EXPECT_THROW(study::run_chute(c, first), study::Interrupted);
+  EXPECT_FALSE(fs::exists(dir / "resumed.bin"));
+
+  study::RunOptions second = first;
+  second.stop_requested = {};
+  second.resume = true;
+  const auto resumed = study::run_chute(c, second);
+  EXPECT_EQ(bytes_of(dir / "whole.bin"), bytes_of(dir / "resumed.bin"));
+  EXPECT_EQ(resumed.steps, reference.steps);
+  EXPECT_EQ(resumed.mu_eff, reference.mu_eff);
+  EXPECT_EQ(resumed.timeseries.size(), reference.timeseries.size());
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoint, DamagedCheckpointsAreRefused) {
+  const auto dir = fresh_dir("centridem-test-ckpt-damage");
+  const auto file = dir / "x.bin";
+  io::BinaryWriter w;
+  w.put(1.5);
+  w.put_vector(std::vector<double>(100, 2.0));
+  w.write(file, "CDEMCK01");
+  EXPECT_NO_THROW(io::BinaryReader(file, "CDEMCK01"));
+  const std::string good = bytes_of(file);
+  auto expect_refused = [&](const std::string& content, const char* why) {
+    { std::ofstream(file, std::ios::binary) << content; }
+    try {
+      io::BinaryReader r(file, "CDEMCK01");
+      ADD_FAILURE() << "accepted a damaged file (" << why << ")";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    }
+  };
+  std::string flipped = good;
+  flipped[40] ^= 0x10;
+  expect_refused(flipped, "flipped byte");
+  expect_refused(good.substr(0, good.size() / 2), "truncated");
+  expect_refused("", "empty");
+  std::string foreign = good;
+  foreign[7] = '9';
+  expect_refused(foreign, "other magic");
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoint, CorruptCheckpointFallsBackToThePreviousOne) {
+  const io::Case c = tiny_case();
+  const auto dir = fresh_dir("centridem-test-ckpt-prev");
+  study::RunOptions first;
+  first.checkpoint = dir / "checkpoint.bin";
+  int polls = 0;
+  first.stop_requested = [&] { return ++polls == 2; };
+  EXPECT_THROW(study::run_chute(c, first), study::Interrupted);
+  ASSERT_TRUE(fs::exists(dir / "checkpoint.bin.prev"));
+  fs::resize_file(dir / "checkpoint.bin", 100);  // a crash mid-write of the newest one
+  study::RunOptions second = first;
+  second.stop_requested = {};
+  second.resume = true;
+  second.final_state = dir / "resumed.bin";
+  testing::internal::CaptureStderr();
+  const auto r = study::run_chute(c, second);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("previous checkpoint"), std::string::npos) << err;
+  EXPECT_GT(r.steps, 0);
+
+  study::RunOptions whole;
+  whole.final_state = dir / "whole.bin";
+  study::run_chute(c, whole);
+  EXPECT_EQ(bytes_of(dir / "whole.bin"), bytes_of(dir / "resumed.bin"));
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoint, KilledCommandResumesToTheSameFinalState) {
+  const auto dir = fresh_dir("centridem-test-kill");
+  const std::string common = std::string(" --set domain.flowing_particles=150 --set domain.length_x_d=5") +
+                             " --set domain.length_z_d=3 --set domain.top_wall_d=60 --set run.steady=fixed" +
+                             " --set run.steady_time=0.03 --set run.measure_time=0.002 --set run.measure_snapshots=2" +
+                             " --set output.plots=false --set output.vtu_interval=0 --set run.threads=1" +
+                             " --set run.packing=" + shared_packing().string();
+  const std::string exe = CENTRIDEM_EXE, case_file = std::string(CENTRIDEM_SOURCE_DIR) + "/examples/quick.toml";
+  ASSERT_EQ(std::system((exe + " run " + case_file + " --out " + (dir / "whole").string() + common + " > /dev/null 2>&1").c_str()), 0);
+
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = "exec " + exe + " run " + case_file + " --out " + (dir / "killed").string() + common +
+                            " --checkpoint-interval 0.05 > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill it once it has written a checkpoint during the flow (a .prev exists then).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!fs::exists(dir / "killed" / "checkpoint.bin.prev") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed";
+  EXPECT_FALSE(fs::exists(dir / "killed" / "summary.json"));
+  ASSERT_EQ(std::system((exe + " run --resume " + (dir / "killed").string() + " > /dev/null 2>&1").c_str()), 0);
+  EXPECT_EQ(bytes_of(dir / "whole" / "state.bin"), bytes_of(dir / "killed" / "state.bin"));
+  fs::remove_all(dir);
+}
