@@ -25,18 +25,15 @@ struct Field {
   bool rotating() const { return scenario != Scenario::ng; }
   bool coriolis() const { return scenario == Scenario::centrifugal_coriolis; }
 
-  // The position-dependent acceleration (m/s^2): uniform or centrifugal, plus g_extra.
-  Vec3 acceleration(const Vec3& x) const {
-    Vec3 a = uniform + g_extra;
-    if (rotating()) {
-      const double w2 = omega * omega;
-      a += Vec3{w2 * (x.x - axis.x), w2 * (x.y - axis.y), 0.0};
-    }
-    return a;
-  }
+  // a_cf = -W x (W x (x - A)): omega^2 times the distance vector from the axis (along e_z).
   Vec3 centrifugal(const Vec3& x) const {
     const double w2 = omega * omega;
     return {w2 * (x.x - axis.x), w2 * (x.y - axis.y), 0.0};
+  }
+  // The position-dependent acceleration (m/s^2): uniform or centrifugal, plus g_extra.
+  Vec3 acceleration(const Vec3& x) const {
+    const Vec3 a = uniform + g_extra;
+    return rotating() ? a + centrifugal(x) : a;
   }
   Vec3 coriolis_acceleration(const Vec3& v) const {
     return coriolis() ? Vec3{2.0 * sense * omega * v.y, -2.0 * sense * omega * v.x, 0.0} : Vec3{};
