@@ -6,6 +6,7 @@
 
 #include "centridem/io/case.hpp"
 #include "centridem/version.hpp"
+#include "cmd_design.hpp"
 #include "command.hpp"
 
 using namespace centridem;
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
       app::add_info_command(cli),
       app::add_validate_command(cli),
       app::add_keys_command(cli),
+      app::add_design_command(cli),
   };
   CLI11_PARSE(cli, argc, argv);
   try {

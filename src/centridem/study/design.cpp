@@ -1,0 +1,635 @@
+// `centridem design`: inputs, the centrifuge scaling laws, warnings and the report.
+#include "centridem/study/design.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+#include "centridem/core/constants.hpp"
+#include "centridem/core/particles.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace centridem::study {
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+constexpr double nan_value = std::numeric_limits<double>::quiet_NaN();
+
+[[noreturn]] void fail(const std::string& origin, const std::string& what) {
+  throw io::CaseError(fmt::format("{}: {}", origin, what));
+}
+
+// ---- the design file -------------------------------------------------------------------
+
+// The file's keys: the flags' names with '_' for '-'.
+constexpr const char* file_keys[] = {"radius", "N",      "omega", "sense",           "slope",   "diameter", "depth",
+                                     "length", "phi",    "inertial_number", "results", "scenario", "density"};
+
+std::string type_of(const toml::node& n) {
+  return n.is_string() ? "string" : n.is_integer() ? "integer" : n.is_floating_point() ? "float"
+         : n.is_boolean() ? "boolean" : n.is_array() ? "array" : "table";
+}
+
+std::string unknown_key_message(const std::string& key) {
+  const char* best = nullptr;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const char* k : file_keys) {
+    const std::size_t dist = io::edit_distance(key, k);
+    if (dist < best_d) {
+      best_d = dist;
+      best = k;
+    }
+  }
+  std::string s = "unknown key";
+  if (best && best_d <= std::max<std::size_t>(2, key.size() / 3)) s += fmt::format(" (did you mean '{}'?)", best);
+  std::string all;
+  for (const char* k : file_keys) all += (all.empty() ? "" : ", ") + std::string(k);
+  return s + "; allowed keys: " + all;
+}
+
+// ---- results.csv ------------------------------------------------------------------------
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+// One CSV record, with "quoted, fields" and "" for a quote (error texts of failed cases).
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c != '"') {
+        cur += c;
+      } else if (i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else {
+        quoted = false;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(trim(cur));
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(trim(cur));
+  return out;
+}
+
+std::optional<double> to_number(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// ---- resolving the inputs ---------------------------------------------------------------
+
+template <class T>
+const std::optional<DesignValue<T>>& first_of(const std::optional<DesignValue<T>>& a,
+                                              const std::optional<DesignValue<T>>& b) {
+  return a ? a : b;
+}
+
+double required(const std::optional<DesignValue<double>>& v, const char* flag, const char* what) {
+  if (!v) throw io::CaseError(fmt::format("{}: required ({})", flag, what));
+  return v->value;
+}
+
+// Throws unless `ok` (and the value finite), naming the range and unit.
+void check(const DesignValue<double>& v, bool ok, const char* allowed, const char* unit) {
+  if (!std::isfinite(v.value) || !ok)
+    fail(v.origin, fmt::format("value {:g} is out of range; allowed {} ({})", v.value, allowed, unit));
+}
+
+// ---- the report -------------------------------------------------------------------------
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json number(const std::optional<double>& v) { return v ? number(*v) : nlohmann::json(nullptr); }
+
+double degrees(double rad) { return rad / deg; }
+
+double max_end_deviation(const theory::CurvatureFigures& c) {
+  return std::max(c.deviation_downslope_end, c.deviation_upslope_end);
+}
+
+}  // namespace
+
+// ---- the design file -------------------------------------------------------------------
+
+DesignSpec parse_design_toml(const std::string& text, const std::string& source, const fs::path& base_dir) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw io::CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, where.line, where.column, e.description()));
+  }
+  DesignSpec s;
+  for (const auto& [name, node] : root) {
+    const std::string key(name.str());
+    const std::string origin = fmt::format("{}: {}", source, key);
+    const auto type_error = [&](const char* expected) {
+      fail(origin, fmt::format("expected {}, got a value of type {}", expected, type_of(node)));
+    };
+    const auto real = [&](std::optional<DesignValue<double>>& slot) {
+      if (!node.is_number()) type_error("a number");
+      slot = DesignValue<double>{*node.value<double>(), origin};
+    };
+    if (key == "radius") real(s.radius);
+    else if (key == "N") real(s.N);
+    else if (key == "omega") real(s.omega);
+    else if (key == "slope") real(s.slope_deg);
+    else if (key == "diameter") real(s.diameter);
+    else if (key == "depth") real(s.depth);
+    else if (key == "length") real(s.length);
+    else if (key == "phi") real(s.phi);
+    else if (key == "inertial_number") real(s.inertial_number);
+    else if (key == "density") real(s.density);
+    else if (key == "sense") {
+      std::string given;
+      if (node.is_integer()) given = std::to_string(*node.value<long long>());
+      else if (node.is_string()) given = *node.value<std::string>();
+      else type_error("+1, -1, \"compressive\" or \"dilating\"");
+      const std::optional<int> v = parse_sense(given);
+      if (!v) fail(origin, fmt::format("value {} is not allowed; allowed +1 (\"compressive\") or -1 (\"dilating\")", given));
+      s.sense = DesignValue<int>{*v, origin};
+    } else if (key == "results") {
+      if (!node.is_string()) type_error("a path (string)");
+      const fs::path p = *node.value<std::string>();
+      s.results = DesignValue<fs::path>{p.is_relative() ? base_dir / p : p, origin};
+    } else if (key == "scenario") {
+      if (!node.is_string()) type_error("a string");
+      s.scenario = DesignValue<std::string>{*node.value<std::string>(), origin};
+    } else {
+      fail(origin, unknown_key_message(key));
+    }
+  }
+  return s;
+}
+
+DesignSpec load_design_file(const fs::path& file) {
+  std::ifstream in(file);
+  if (!fs::exists(file)) throw io::CaseError(fmt::format("--file: design file \"{}\" does not exist", file.string()));
+  if (!in) throw io::CaseError(fmt::format("--file: cannot read the design file \"{}\"", file.string()));
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return parse_design_toml(buf.str(), file.string(), file.parent_path());
+}
+
+std::optional<int> parse_sense(const std::string& text) {
+  const std::string t = trim(text);
+  if (t == "+1" || t == "1" || t == "compressive") return +1;
+  if (t == "-1" || t == "dilating") return -1;
+  return std::nullopt;
+}
+
+// ---- the I(N) power law -----------------------------------------------------------------
+
+double PowerLawFit::at(double N) const { return a * std::pow(N, b); }
+
+PowerLawFit fit_power_law(const std::vector<double>& N, const std::vector<double>& I) {
+  if (N.size() != I.size()) throw std::invalid_argument("power-law fit: N and I have different lengths");
+  const std::size_t n = N.size();
+  if (n < 2) throw std::invalid_argument(fmt::format("power-law fit: needs at least 2 points, got {}", n));
+  double mx = 0.0, my = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(N[i] > 0.0) || !(I[i] > 0.0) || !std::isfinite(N[i]) || !std::isfinite(I[i]))
+      throw std::invalid_argument("power-law fit: N and I must be positive and finite");
+    mx += std::log(N[i]);
+    my += std::log(I[i]);
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double sxx = 0.0, sxy = 0.0, syy = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = std::log(N[i]) - mx, dy = std::log(I[i]) - my;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
+  }
+  if (!(sxx > 0.0)) throw std::invalid_argument("power-law fit: needs points at 2 or more distinct N");
+  PowerLawFit f;
+  f.b = sxy / sxx;
+  f.a = std::exp(my - f.b * mx);
+  const double ss_res = std::max(0.0, syy - f.b * sxy);
+  f.r2 = syy > 0.0 ? 1.0 - ss_res / syy : nan_value;
+  f.points = n;
+  f.N_min = *std::min_element(N.begin(), N.end());
+  f.N_max = *std::max_element(N.begin(), N.end());
+  return f;
+}
+
+PowerLawFit fit_results_csv(const fs::path& file, const std::string& scenario, const std::string& origin) {
+  std::ifstream in(file);
+  if (!fs::exists(file)) fail(origin, fmt::format("file \"{}\" does not exist (a sweep's results.csv is expected)", file.string()));
+  if (!in) fail(origin, fmt::format("cannot read \"{}\"", file.string()));
+  std::string line;
+  std::vector<std::string> header;
+  while (header.empty() && std::getline(in, line)) {
+    const std::string t = trim(line);
+    if (!t.empty() && t[0] != '#') header = split_csv(t);
+  }
+  auto column = [&](std::initializer_list<const char*> names) -> std::optional<std::size_t> {
+    for (const char* name : names) {
+      const auto it = std::find(header.begin(), header.end(), name);
+      if (it != header.end()) return static_cast<std::size_t>(it - header.begin());
+    }
+    return std::nullopt;
+  };
+  const auto col_N = column({"N"}), col_I = column({"I_fit"});
+  const auto col_scenario = column({"scenario", "field.scenario"});
+  if (!col_N || !col_I) {
+    std::string cols;
+    for (const auto& h : header) cols += (cols.empty() ? "" : ", ") + h;
+    fail(origin, fmt::format("\"{}\" has no column {}{}; found: {}", file.string(), !col_N ? "'N'" : "'I_fit'",
+                             !col_N && !col_I ? " nor 'I_fit'" : "", cols.empty() ? "(no header)" : cols));
+  }
+  if (!scenario.empty() && !col_scenario)
+    fail(origin, fmt::format("\"{}\" has no scenario column to select '{}' from", file.string(), scenario));
+
+  std::vector<double> Ns, Is;
+  std::vector<std::string> scenarios;
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    ++rows;
+    const auto f = split_csv(t);
+    const std::string sc = col_scenario && *col_scenario < f.size() ? f[*col_scenario] : "";
+    if (!scenario.empty() && sc != scenario) continue;
+    const auto N = *col_N < f.size() ? to_number(f[*col_N]) : std::nullopt;
+    const auto I = *col_I < f.size() ? to_number(f[*col_I]) : std::nullopt;
+    if (!N || !I || !(*N > 0.0) || !(*I > 0.0)) continue;  // a failed or unfinished case
+    Ns.push_back(*N);
+    Is.push_back(*I);
+    if (col_scenario && std::find(scenarios.begin(), scenarios.end(), sc) == scenarios.end()) scenarios.push_back(sc);
+  }
+  PowerLawFit fit;
+  try {
+    fit = fit_power_law(Ns, Is);
+  } catch (const std::invalid_argument& e) {
+    fail(origin, fmt::format("\"{}\": {} usable rows of {}{} (N > 0 and I_fit > 0 needed at 2 or more distinct N): {}",
+                             file.string(), Ns.size(), rows, scenario.empty() ? "" : " with scenario " + scenario,
+                             e.what()));
+  }
+  fit.scenarios = std::move(scenarios);
+  return fit;
+}
+
+// ---- resolving the inputs ---------------------------------------------------------------
+
+DesignInput resolve_design(const DesignSpec& flags, const DesignSpec& file) {
+  DesignInput in;
+
+  in.radius = required(first_of(flags.radius, file.radius), "--radius", "m, from the rotation axis to the flume's reference point");
+  check(*first_of(flags.radius, file.radius), in.radius > 0.0, "> 0", "m");
+
+  // N and omega are one choice: the source (flags, else file) that gives either gives both.
+  const DesignSpec& acc = flags.N || flags.omega ? flags : file;
+  if (acc.N && acc.omega)
+    fail(acc.N->origin + " and " + acc.omega->origin, "give exactly one of them (omega = sqrt(N g / R))");
+  if (acc.N) {
+    check(*acc.N, acc.N->value > 0.0, "> 0", "-");
+    in.N = acc.N->value;
+    in.omega = std::sqrt(in.N * standard_gravity / in.radius);
+  } else if (acc.omega) {
+    check(*acc.omega, acc.omega->value > 0.0, "> 0", "rad/s");
+    in.omega = acc.omega->value;
+    in.N = in.omega * in.omega * in.radius / standard_gravity;
+  } else {
+    throw io::CaseError("--N or --omega: one is required (acceleration factor at the flume's reference point, or rad/s)");
+  }
+
+  if (const auto& v = first_of(flags.sense, file.sense)) {
+    if (v->value != 1 && v->value != -1) fail(v->origin, fmt::format("value {} is not allowed; allowed +1 or -1", v->value));
+    in.sense = v->value;
+  }
+  if (const auto& v = first_of(flags.slope_deg, file.slope_deg)) {
+    check(*v, v->value > 0.0 && v->value < 90.0, "0 < slope < 90", "deg");
+    in.slope_deg = v->value;
+  }
+  in.diameter = required(first_of(flags.diameter, file.diameter), "--diameter", "m, mean particle diameter");
+  check(*first_of(flags.diameter, file.diameter), in.diameter > 0.0, "> 0", "m");
+  const auto& depth = first_of(flags.depth, file.depth);
+  in.depth = required(depth, "--depth", "m, flow depth h");
+  check(*depth, in.depth > 0.0, "> 0", "m");
+  if (!(in.depth > in.diameter))
+    fail(depth->origin, fmt::format("value {:g} m is not above the particle diameter {:g} m; the theory needs a flow "
+                                    "many grains deep", in.depth, in.diameter));
+  if (!(in.depth < in.radius))
+    fail(depth->origin, fmt::format("value {:g} m is not below the radius {:g} m; the flow must lie between the flume "
+                                    "and the rotation axis", in.depth, in.radius));
+  in.length = required(first_of(flags.length, file.length), "--length", "m, flume length");
+  check(*first_of(flags.length, file.length), in.length > 0.0, "> 0", "m");
+  if (const auto& v = first_of(flags.phi, file.phi)) {
+    check(*v, v->value > 0.0 && v->value <= 0.74, "0 < phi <= 0.74", "-");
+    in.phi = v->value;
+  }
+  if (const auto& v = first_of(flags.density, file.density)) {
+    check(*v, v->value > 0.0, "> 0", "kg/m^3");
+    in.density = v->value;
+  }
+
+  // inertial_number and results are one choice, like N and omega.
+  const DesignSpec& src = flags.inertial_number || flags.results ? flags : file;
+  if (src.inertial_number && src.results)
+    fail(src.inertial_number->origin + " and " + src.results->origin,
+         "give one of them: I itself, or a sweep's results.csv to fit I(N) from");
+  const auto& scenario = first_of(flags.scenario, file.scenario);
+  if (scenario && !src.results)
+    fail(scenario->origin, "selects rows of a results.csv; give --results too");
+  if (src.inertial_number) {
+    check(*src.inertial_number, src.inertial_number->value > 0.0, "> 0", "-");
+    in.inertial_number = src.inertial_number->value;
+    in.inertial_number_source = "given";
+  } else if (src.results) {
+    in.results = src.results->value;
+    in.fit = fit_results_csv(in.results, scenario ? scenario->value : "", src.results->origin);
+    in.inertial_number = in.fit->at(in.N);
+    in.inertial_number_source = "results.csv fit";
+  }
+  return in;
+}
+
+// ---- the report -------------------------------------------------------------------------
+
+bool DesignReport::has_warning(const std::string& code) const {
+  return std::any_of(warnings.begin(), warnings.end(), [&](const DesignWarning& w) { return w.code == code; });
+}
+
+DesignReport compute_design(const DesignInput& in) {
+  using theory::CoriolisModel;
+  DesignReport r;
+  r.in = in;
+  const double slope = in.slope_deg * deg;
+  const double I = in.inertial_number;
+  theory::FlowParams& p = r.flow;
+  p = {in.depth, in.diameter, in.phi, slope, in.N * standard_gravity, in.omega, in.sense};
+
+  r.u_star = theory::u_star(p);
+  r.surface_velocity = theory::surface_velocity_bagnold(I, p);
+  r.mean_velocity = theory::mean_velocity_bagnold(I, p);
+  r.froude = theory::froude_number(r.mean_velocity, r.u_star);
+
+  r.u_co = theory::coriolis_velocity_scale(p);
+  r.u_co_over_u_star = theory::coriolis_ratio(p);
+  r.surface_velocity_coriolis = theory::coriolis_velocity_closed(CoriolisModel::local, p.h, I, p);
+  r.surface_velocity_coriolis_article = theory::coriolis_velocity_closed(CoriolisModel::article, p.h, I, p);
+  r.delta_u_coriolis = theory::delta_u_coriolis(CoriolisModel::local, I, p);
+  r.coriolis_correction = std::abs(r.delta_u_coriolis) / r.surface_velocity;  // k = (1/3) I phi u_co/u*
+  try {
+    const double u_h = theory::ColumnSolution(I, p).velocity(p.h);
+    r.surface_velocity_coriolis_ode = u_h;
+    r.coriolis_surface_ratio = 2.0 * p.omega * u_h / (p.g_eff * std::cos(slope));
+  } catch (const std::runtime_error&) {
+    // No steady column (dilating lift-off): reported as absent, and warned about below.
+  }
+
+  r.R_over_h = in.radius / in.depth;
+  r.curvature_ok = r.R_over_h >= design_min_R_over_h;
+  r.curvature = theory::curvature_figures(in.radius, in.depth, in.length, slope);
+
+  r.flow_duration = in.length / r.surface_velocity;
+  r.particle_weight = sphere_mass(0.5 * in.diameter, in.density) * p.g_eff;
+  // Steady uniform flow: the column's weight normal to the base, and tan zeta times it along.
+  r.basal_normal_stress = in.density * in.phi * p.g_eff * in.depth * std::cos(slope);
+  r.basal_shear_stress = r.basal_normal_stress * std::tan(slope);
+
+  const double k = r.coriolis_correction;
+  auto warn = [&](const char* code, std::string text) { r.warnings.push_back({code, std::move(text)}); };
+  if (!r.curvature_ok)
+    warn("curvature", fmt::format("R/h = {:.4g} is below {:g}: the centrifugal field is curved across the flow "
+                                  "(|a_cf| changes by {:.2g}% over the depth, its direction by {:.2g} deg at the flume "
+                                  "ends); the uniform-field theory and the prototype comparison lose accuracy",
+                                  r.R_over_h, design_min_R_over_h, 100 * r.curvature.change_over_depth,
+                                  degrees(max_end_deviation(r.curvature))));
+  if (degrees(max_end_deviation(r.curvature)) > design_max_end_deviation_deg)
+    warn("slope-variation",
+         fmt::format("a_cf turns by {:.3g} deg (up-slope end) and {:.3g} deg (down-slope end) from its direction at "
+                     "the reference point, so the effective slope runs from {:.4g} to {:.4g} deg along the flume "
+                     "(more than {:g} deg off): the flow accelerates down the flume and is not uniform; shorten the "
+                     "flume or increase R", degrees(r.curvature.deviation_upslope_end),
+                     degrees(r.curvature.deviation_downslope_end), in.slope_deg - degrees(r.curvature.deviation_upslope_end),
+                     in.slope_deg + degrees(r.curvature.deviation_downslope_end), design_max_end_deviation_deg));
+  if (k > design_coriolis_dominates_k)
+    warn("coriolis-dominates",
+         fmt::format("Coriolis dominates: k = (1/3) I phi u_co/u* = {:.3g} > {:g}, i.e. 2 omega u(h) of the Bagnold flow exceeds "
+                     "g_eff cos(zeta) at the surface; the surface velocity differs from the prototype's by {:.0f}% and "
+                     "the Coriolis models disagree (local {:.4g} m/s, column {}); reduce omega h^2/d",
+                     k, design_coriolis_dominates_k, 100 * k, r.surface_velocity_coriolis,
+                     r.surface_velocity_coriolis_ode ? fmt::format("{:.4g} m/s", *r.surface_velocity_coriolis_ode)
+                                                     : std::string("no steady flow")));
+  if (in.sense == -1 && k > design_dilating_closed_form_k)
+    warn("dilating-closed-form",
+         fmt::format("dilating flow beyond the dense regime: k = {:.3g} > {:g}, so the local model's pressure "
+                     "reaches zero below the surface; its closed form (surface_velocity_coriolis) no longer solves "
+                     "its equation, and the top of the flow is no longer a dense flow", k, design_dilating_closed_form_k));
+  if (in.sense == -1 && (k >= design_dilating_liftoff_k || !r.surface_velocity_coriolis_ode))
+    warn("dilating-liftoff",
+         fmt::format("dilating flow lifts off: k = {:.3g} >= {:g}, the Coriolis lift 2 omega u(h) reaches "
+                     "g_eff cos(zeta) at the surface and the column model has no steady flow; the surface layer "
+                     "leaves the bed (a dilute, collisional flow no theory here covers)", k, design_dilating_liftoff_k));
+  if (r.froude > design_max_froude)
+    warn("supercritical", fmt::format("Froude number {:.3g} > {:g}: supercritical flow; surface waves cannot travel "
+                                      "up the flume and roll waves may grow, so a steady uniform flow needs a long "
+                                      "flume (the prototype has the same Froude number)", r.froude, design_max_froude));
+  if (in.fit && (in.N < in.fit->N_min || in.N > in.fit->N_max))
+    warn("extrapolated-I", fmt::format("N = {:.4g} is outside the sweep's range [{:g}, {:g}]: I = {:.4g} is "
+                                       "extrapolated from the power law", in.N, in.fit->N_min, in.fit->N_max, I));
+  if (in.fit && in.fit->scenarios.size() > 1) {
+    std::string list;
+    for (const auto& s : in.fit->scenarios) list += (list.empty() ? "" : ", ") + s;
+    warn("mixed-scenarios", fmt::format("the I(N) fit mixes the scenarios {} of results.csv; choose one with --scenario",
+                                        list));
+  }
+  return r;
+}
+
+std::string design_table(const DesignReport& r) {
+  const DesignInput& in = r.in;
+  const double N = in.N;
+  const auto& c = r.curvature;
+  std::string s;
+  auto num = [](double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : std::string("-"); };
+  auto line = [&](const std::string& label, const std::string& value, const std::string& unit) {
+    s += fmt::format("  {:<50} {:>11}  {}\n", label, value, unit);
+  };
+  auto pair = [&](const std::string& label, double model, double prototype, const std::string& unit) {
+    s += fmt::format("  {:<38} {:>11} {:>11}  {}\n", label, num(model), num(prototype), unit);
+  };
+
+  s += fmt::format("centridem design ({})\n", version);
+  s += "inputs\n";
+  line("radius R (axis to the flume's reference point)", num(in.radius), "m");
+  line("acceleration factor N at R", num(N), "-");
+  line("angular velocity omega = sqrt(N g / R)", num(in.omega),
+       fmt::format("rad/s ({:.4g} rpm)", in.omega * 30 / std::numbers::pi));
+  line("sense of rotation", fmt::format("{:+d}", in.sense), "-");
+  line("slope zeta", num(in.slope_deg), "deg");
+  line("particle diameter d", num(in.diameter), "m");
+  line("flow depth h", num(in.depth), fmt::format("m ({:.4g} d)", in.depth / in.diameter));
+  line("flume length L", num(in.length), "m");
+  line("solid fraction phi", num(in.phi), "-");
+  line("particle density rho", num(in.density), "kg/m^3");
+  line("inertial number I", num(in.inertial_number), fmt::format("- ({})", in.inertial_number_source));
+  if (in.fit)
+    line(fmt::format("I(N) = a N^b fitted to {}", in.results.filename().string()),
+         fmt::format("{:.4g}, {:.4g}", in.fit->a, in.fit->b),
+         fmt::format("a, b ({} rows, N in [{:g}, {:g}], R^2 = {:.3f} in log space)", in.fit->points, in.fit->N_min,
+                     in.fit->N_max, in.fit->r2));
+
+  s += "flow scales (no Coriolis)\n";
+  line("g_eff = omega^2 R = N g", num(r.flow.g_eff), "m/s^2");
+  line("u* = sqrt(N g h phi cos zeta)", num(r.u_star), "m/s");
+  line("surface velocity u(h), Bagnold", num(r.surface_velocity), "m/s");
+  line("depth-averaged velocity <u>, Bagnold", num(r.mean_velocity), "m/s");
+  line("Froude number <u>/u*", num(r.froude), "-");
+
+  s += fmt::format("Coriolis ({}: {} the flow)\n", in.sense > 0 ? "compressive" : "dilating",
+                   in.sense > 0 ? "presses down on" : "lifts");
+  line("u_co = omega h^2 / d", num(r.u_co), "m/s");
+  line("u_co / u*", num(r.u_co_over_u_star), "-");
+  line("k = (1/3) I phi u_co/u* (relative change of u(h))", num(r.coriolis_correction), "-");
+  line("u(h), local model (closed form)", num(r.surface_velocity_coriolis), "m/s");
+  line("u(h), column model (ODE)", r.surface_velocity_coriolis_ode ? num(*r.surface_velocity_coriolis_ode) : "none",
+       r.surface_velocity_coriolis_ode ? "m/s" : "(no steady flow)");
+  line("u(h), the article's printed form", num(r.surface_velocity_coriolis_article), "m/s");
+  line("Delta u_co = u(h) local - u(h) Bagnold", num(r.delta_u_coriolis), "m/s");
+  line("2 omega u(h) / (g_eff cos zeta), column model",
+       r.coriolis_surface_ratio ? num(*r.coriolis_surface_ratio) : "none", "-");
+
+  s += "curvature\n";
+  line("R / h", num(r.R_over_h), r.curvature_ok ? "- (>= 50: ok)" : "- (< 50: curvature matters)");
+  line("a_cf deviation at the up-slope end (-L/2)", num(degrees(c.deviation_upslope_end)),
+       fmt::format("deg (local slope {:.4g} deg)", in.slope_deg - degrees(c.deviation_upslope_end)));
+  line("a_cf deviation at the down-slope end (+L/2)", num(degrees(c.deviation_downslope_end)),
+       fmt::format("deg (local slope {:.4g} deg)", in.slope_deg + degrees(c.deviation_downslope_end)));
+  line("a_cf deviation at the flow surface", num(degrees(c.deviation_surface)), "deg");
+  line("change of |a_cf| across the depth", num(100 * c.change_over_depth), "%");
+  line("change of |a_cf| along the flume", num(100 * c.change_along_flume), "%");
+
+  s += "prototype equivalents (length x N, time x N, velocity 1:1, force x N^2, stress 1:1)\n";
+  s += fmt::format("  {:<38} {:>11} {:>11}\n", "", "model", "prototype");
+  pair("flow depth", in.depth, N * in.depth, "m");
+  pair("flume length", in.length, N * in.length, "m");
+  pair("particle diameter", in.diameter, N * in.diameter, "m");
+  pair("flow duration over the flume, L / u(h)", r.flow_duration, N * r.flow_duration, "s");
+  pair("surface velocity u(h), Bagnold", r.surface_velocity, r.surface_velocity, "m/s");
+  pair("particle weight", r.particle_weight, N * N * r.particle_weight, "N");
+  pair("basal normal stress", r.basal_normal_stress, r.basal_normal_stress, "Pa");
+  pair("basal shear stress", r.basal_shear_stress, r.basal_shear_stress, "Pa");
+
+  s += "warnings\n";
+  if (r.warnings.empty()) s += "  none\n";
+  for (const auto& w : r.warnings) s += fmt::format("  [{}] {}\n", w.code, w.text);
+  return s;
+}
+
+nlohmann::json design_json(const DesignReport& r) {
+  const DesignInput& in = r.in;
+  const double N = in.N;
+  nlohmann::json j;
+  j["centridem_version"] = version;
+  j["git_commit"] = git_commit;
+  // inputs as used
+  j["radius"] = in.radius;
+  j["N"] = N;
+  j["omega"] = in.omega;
+  j["sense"] = in.sense;
+  j["slope_deg"] = in.slope_deg;
+  j["diameter"] = in.diameter;
+  j["depth"] = in.depth;
+  j["length"] = in.length;
+  j["phi"] = in.phi;
+  j["density"] = in.density;
+  j["inertial_number"] = in.inertial_number;
+  j["inertial_number_source"] = in.inertial_number_source;
+  j["results_file"] = in.fit ? nlohmann::json(in.results.string()) : nlohmann::json(nullptr);
+  j["results_fit_a"] = in.fit ? number(in.fit->a) : nlohmann::json(nullptr);
+  j["results_fit_b"] = in.fit ? number(in.fit->b) : nlohmann::json(nullptr);
+  j["results_fit_r2"] = in.fit ? number(in.fit->r2) : nlohmann::json(nullptr);
+  j["results_fit_points"] = in.fit ? nlohmann::json(in.fit->points) : nlohmann::json(nullptr);
+  j["results_fit_N_min"] = in.fit ? number(in.fit->N_min) : nlohmann::json(nullptr);
+  j["results_fit_N_max"] = in.fit ? number(in.fit->N_max) : nlohmann::json(nullptr);
+  // flow scales
+  j["g_eff"] = r.flow.g_eff;
+  j["h_over_d"] = in.depth / in.diameter;
+  j["u_star"] = number(r.u_star);
+  j["surface_velocity"] = number(r.surface_velocity);
+  j["mean_velocity"] = number(r.mean_velocity);
+  j["froude"] = number(r.froude);
+  // Coriolis
+  j["coriolis_sense"] = in.sense > 0 ? "compressive" : "dilating";
+  j["u_co"] = number(r.u_co);
+  j["u_co_over_u_star"] = number(r.u_co_over_u_star);
+  j["coriolis_correction"] = number(r.coriolis_correction);
+  j["surface_velocity_coriolis"] = number(r.surface_velocity_coriolis);
+  j["surface_velocity_coriolis_ode"] = number(r.surface_velocity_coriolis_ode);
+  j["surface_velocity_coriolis_article"] = number(r.surface_velocity_coriolis_article);
+  j["delta_u_coriolis"] = number(r.delta_u_coriolis);
+  j["delta_u_coriolis_ode"] =
+      r.surface_velocity_coriolis_ode ? number(*r.surface_velocity_coriolis_ode - r.surface_velocity) : nlohmann::json(nullptr);
+  j["coriolis_surface_ratio"] = number(r.coriolis_surface_ratio);
+  // curvature
+  j["R_over_h"] = number(r.R_over_h);
+  j["curvature_ok"] = r.curvature_ok;
+  j["deviation_angle_deg"] = number(degrees(max_end_deviation(r.curvature)));
+  j["deviation_angle_downslope_deg"] = number(degrees(r.curvature.deviation_downslope_end));
+  j["deviation_angle_upslope_deg"] = number(degrees(r.curvature.deviation_upslope_end));
+  j["deviation_angle_surface_deg"] = number(degrees(r.curvature.deviation_surface));
+  j["slope_upslope_end_deg"] = number(in.slope_deg - degrees(r.curvature.deviation_upslope_end));
+  j["slope_downslope_end_deg"] = number(in.slope_deg + degrees(r.curvature.deviation_downslope_end));
+  j["acf_change_depth"] = number(r.curvature.change_over_depth);
+  j["acf_change_length"] = number(r.curvature.change_along_flume);
+  // prototype
+  j["scale_length"] = N;
+  j["scale_time"] = N;
+  j["scale_velocity"] = 1.0;
+  j["scale_force"] = N * N;
+  j["scale_stress"] = 1.0;
+  j["flow_duration"] = number(r.flow_duration);
+  j["particle_weight"] = number(r.particle_weight);
+  j["basal_normal_stress"] = number(r.basal_normal_stress);
+  j["basal_shear_stress"] = number(r.basal_shear_stress);
+  j["prototype_depth"] = N * in.depth;
+  j["prototype_length"] = N * in.length;
+  j["prototype_diameter"] = N * in.diameter;
+  j["prototype_flow_duration"] = number(N * r.flow_duration);
+  j["prototype_surface_velocity"] = number(r.surface_velocity);
+  j["prototype_particle_weight"] = number(N * N * r.particle_weight);
+  j["prototype_basal_normal_stress"] = number(r.basal_normal_stress);
+  j["prototype_basal_shear_stress"] = number(r.basal_shear_stress);
+  // warnings
+  nlohmann::json texts = nlohmann::json::array(), codes = nlohmann::json::array();
+  for (const auto& w : r.warnings) {
+    texts.push_back(w.text);
+    codes.push_back(w.code);
+  }
+  j["warnings"] = texts;
+  j["warning_codes"] = codes;
+  return j;
+}
+
+}  // namespace centridem::study

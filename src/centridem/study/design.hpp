@@ -1,0 +1,137 @@
+#pragma once
+// `centridem design`: what a planned centrifuge experiment on a granular chute flow will see
+// (PHYSICS.md sections 3, 6, 8), before it is built. The flow and curvature formulas come
+// from theory/; this layer adds the centrifuge scaling laws, the warning thresholds, the
+// inputs (flags, a small TOML file, a sweep's results.csv) and the report. docs/design.md
+// documents every key and threshold.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "centridem/theory/curvature.hpp"
+#include "centridem/theory/mu_i.hpp"
+
+namespace centridem::study {
+
+// Warning thresholds, in k = (1/3) I phi u_co/u*, the relative Coriolis correction of the
+// surface velocity, unless named otherwise (derivations in docs/design.md).
+inline constexpr double design_min_R_over_h = 50.0;          // curvature_ok: R/h >= this
+inline constexpr double design_coriolis_dominates_k = 0.25;  // 2 omega u_B(h) = g_eff cos zeta
+inline constexpr double design_dilating_closed_form_k = 0.5; // local closed form: p(h) = 0
+inline constexpr double design_dilating_liftoff_k = 1.0;     // column model: no steady flow
+inline constexpr double design_max_froude = 1.0;             // supercritical above
+inline constexpr double design_max_end_deviation_deg = 1.0;  // local slope change at the ends
+
+/// One value of the design as given, with where it came from ("--radius" or "file: radius"),
+/// so that an error names what the user typed.
+template <class T>
+struct DesignValue {
+  T value{};
+  std::string origin;
+};
+
+/// The design's inputs as given, every one optional (flags and the file each fill one).
+struct DesignSpec {
+  std::optional<DesignValue<double>> radius, N, omega, slope_deg, diameter, depth, length, phi,
+      inertial_number, density;
+  std::optional<DesignValue<int>> sense;
+  std::optional<DesignValue<std::filesystem::path>> results;
+  std::optional<DesignValue<std::string>> scenario;
+};
+
+/// Parses a design file: flat TOML keys named as the flags with '_' for '-' (radius, N,
+/// omega, sense, slope, diameter, depth, length, phi, inertial_number, results, scenario,
+/// density). `results` is taken relative to the file's folder `base_dir`. Throws
+/// io::CaseError naming the file and key (syntax, unknown key, wrong type).
+DesignSpec parse_design_toml(const std::string& text, const std::string& source,
+                             const std::filesystem::path& base_dir = {});
+DesignSpec load_design_file(const std::filesystem::path& file);
+
+/// "+1", "1", "compressive" -> +1; "-1", "dilating" -> -1; nullopt otherwise.
+std::optional<int> parse_sense(const std::string& text);
+
+/// I(N) = a N^b fitted by least squares of ln I on ln N.
+struct PowerLawFit {
+  double a = 0.0, b = 0.0;
+  double r2 = 0.0;  ///< in log space (NaN if every ln I is equal)
+  std::size_t points = 0;
+  double N_min = 0.0, N_max = 0.0;
+  std::vector<std::string> scenarios;  ///< distinct values of a scenario column among the rows used
+  double at(double N) const;
+};
+
+/// Throws std::invalid_argument unless there are >= 2 points, all positive and finite,
+/// at >= 2 distinct N.
+PowerLawFit fit_power_law(const std::vector<double>& N, const std::vector<double>& I);
+
+/// The fit over the rows of a sweep's results.csv (columns N and I_fit; '#' lines are
+/// comments; rows whose N or I_fit is not a positive number, e.g. failed cases, are
+/// skipped). With a non-empty `scenario` only rows whose `scenario` (or `field.scenario`)
+/// column equals it. Throws io::CaseError naming `origin` if the file cannot be read, lacks
+/// the columns or has too few usable rows.
+PowerLawFit fit_results_csv(const std::filesystem::path& file, const std::string& scenario,
+                            const std::string& origin);
+
+/// The validated inputs, SI units except slope_deg.
+struct DesignInput {
+  double radius = 0.0;  ///< R, axis to the flume's reference point C, m
+  double N = 0.0;       ///< acceleration factor at C: omega^2 R = N g
+  double omega = 0.0;   ///< rad/s
+  int sense = +1;
+  double slope_deg = 24.0;
+  double diameter = 0.0, depth = 0.0, length = 0.0;  ///< d, h, L, m
+  double phi = 0.6;
+  double inertial_number = 0.1;
+  std::string inertial_number_source = "default";  ///< "default", "given" or "results.csv fit"
+  double density = 2000.0;                         ///< kg/m^3 (the case file's default)
+  std::optional<PowerLawFit> fit;
+  std::filesystem::path results;
+};
+
+/// Flags first, then the file, then defaults; N/omega and inertial_number/results are taken
+/// as pairs from the first of flags or file that gives either. Throws io::CaseError naming
+/// the flag or key, its value and the allowed range.
+DesignInput resolve_design(const DesignSpec& flags, const DesignSpec& file = {});
+
+struct DesignWarning {
+  std::string code;  ///< "curvature", "coriolis-dominates", ...: see docs/design.md
+  std::string text;
+};
+
+/// Every figure of the report, SI units unless named otherwise.
+struct DesignReport {
+  DesignInput in;
+  theory::FlowParams flow;  ///< g_eff = N g, omega and sense of the rotating frame
+  // flow scales
+  double u_star = 0.0, surface_velocity = 0.0, mean_velocity = 0.0, froude = 0.0;
+  // Coriolis
+  double u_co = 0.0, u_co_over_u_star = 0.0;
+  double coriolis_correction = 0.0;  ///< k = (1/3) I phi u_co/u*
+  double surface_velocity_coriolis = 0.0, surface_velocity_coriolis_article = 0.0;
+  double delta_u_coriolis = 0.0;
+  std::optional<double> surface_velocity_coriolis_ode;  ///< column model; none: no steady flow
+  std::optional<double> coriolis_surface_ratio;         ///< 2 omega u_column(h) / (g_eff cos zeta)
+  // curvature
+  double R_over_h = 0.0;
+  bool curvature_ok = true;
+  theory::CurvatureFigures curvature;
+  // prototype (uniform gravity g, everything N times larger)
+  double flow_duration = 0.0;  ///< L / surface_velocity, s
+  double particle_weight = 0.0, basal_normal_stress = 0.0, basal_shear_stress = 0.0;
+  std::vector<DesignWarning> warnings;
+
+  bool has_warning(const std::string& code) const;
+};
+
+DesignReport compute_design(const DesignInput& in);
+
+/// The grouped table printed by `centridem design` (units on every line).
+std::string design_table(const DesignReport& r);
+
+/// The flat object printed by `centridem design --json`; NaN and absent values are null.
+nlohmann::json design_json(const DesignReport& r);
+
+}  // namespace centridem::study

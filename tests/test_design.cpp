@@ -1,0 +1,544 @@
+// `centridem design` (study/design.hpp): every figure against a hand computation for one
+// typical beam centrifuge, the N <-> omega equivalence, the prototype scaling, each warning
+// just below and just above its threshold, the I(N) power-law fit from a results.csv, and
+// bad inputs refused with a message naming the flag or key.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <numbers>
+#include <string>
+
+#include "centridem/core/constants.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/study/design.hpp"
+#include "centridem/theory/mu_i.hpp"
+
+using namespace centridem;
+using namespace centridem::study;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+constexpr double deg = pi / 180.0;
+
+template <class T>
+std::optional<DesignValue<T>> flag(T v, const char* name) {
+  return DesignValue<T>{v, name};
+}
+
+// The typical beam centrifuge of docs/design.md: R = 4 m, N = 50, d = 1 mm, h = 37 mm,
+// L = 1 m, slope 24 deg, phi 0.6, I 0.1, glass (2500 kg/m^3), compressive.
+DesignSpec beam_flags() {
+  DesignSpec s;
+  s.radius = flag(4.0, "--radius");
+  s.N = flag(50.0, "--N");
+  s.diameter = flag(1e-3, "--diameter");
+  s.depth = flag(0.037, "--depth");
+  s.length = flag(1.0, "--length");
+  s.density = flag(2500.0, "--density");
+  return s;
+}
+
+DesignReport beam() { return compute_design(resolve_design(beam_flags())); }
+
+// Hand computation of the beam (g = 9.81 m/s^2, cos 24 deg = 0.913545458, sin 24 deg =
+// 0.406736643, tan 24 deg = 0.445228685):
+//   omega = sqrt(50 * 9.81 / 4) = sqrt(122.625)                       = 11.0736173 rad/s
+//   g_eff = 50 * 9.81                                                 = 490.5 m/s^2
+//   u*^2  = 490.5 * 0.037 * 0.6 * 0.913545458                         = 9.94768784 m^2/s^2
+//   u*                                                                = 3.15399554 m/s
+//   u(h)  = (2/3)(0.1 * 37) u* = 2.46666667 * 3.15399554              = 7.77985566 m/s
+//   <u>   = (2/5)(0.1 * 37) u* = 1.48 * 3.15399554                    = 4.66791339 m/s
+//   Fr    = <u>/u* = (2/5)(0.1)(37)                                   = 1.48
+//   u_co  = omega h^2 / d = 11.0736173 * 0.001369 / 0.001             = 15.1597821 m/s
+//   u_co/u* = 15.1597821 / 3.15399554                                 = 4.80653251
+//   k     = (1/3)(0.1)(0.6)(4.80653251)                               = 0.0961306502
+//   u(h) local   = 7.77985566 * (1 + k)                               = 8.52773824 m/s
+//   u(h) article = 7.77985566 * (1 - k)                               = 7.03197307 m/s
+//   Delta u = (2/9)(0.1^2)(0.6)(37)(15.1597821) = 0.0493333 * 15.1597821 = 0.747882582 m/s
+//   R/h   = 4 / 0.037                                                 = 108.108108
+//   down-slope end: atan(1 * 0.913545458 / (8 + 0.406736643))         = 6.20189686 deg
+//   up-slope end:   atan(0.913545458 / (8 - 0.406736643))             = 6.86028190 deg
+//   surface: angle between (R sin, -R cos) = (1.62694657, -3.65418183) and
+//            (1.62694657, 0.037 - 3.65418183); cross/dot -> atan2(0.0601970, 15.8661)
+//                                                                     = 0.217400777 deg
+//   |a_cf| over depth: |(1.62694657, -3.61718183)| = 3.96622737 -> (4 - 3.96622737)/4
+//                                                                     = 0.00844315769
+//   |a_cf| along the flume: the axis' foot is at x = -R sin = -1.627, outside [-0.5, 0.5], so
+//     min at -L/2: |(1.12694657, -3.65418183)| = 3.82401012, max at +L/2:
+//     |(2.12694657, -3.65418183)| = 4.22811383 -> (4.22811383 - 3.82401012)/4 = 0.101025927
+//   local slope at the ends: 24 - 6.86028190 = 17.1397181, 24 + 6.20189686 = 30.2018969 deg
+//   flow duration L/u(h) = 1 / 7.77985566                             = 0.128537089 s
+//   particle weight: 2500 pi 1e-9 / 6 = 1.30899694e-6 kg, * 490.5     = 6.42062999e-4 N
+//   basal normal stress rho phi g_eff h cos = 2500 * 9.94768784       = 24869.2196 Pa
+//   basal shear stress 24869.2196 * 0.445228685                       = 11072.4900 Pa
+constexpr double rel = 1e-8;  // the hand values above carry 9 digits
+
+void expect_rel(double got, double want, double tol = rel) {
+  EXPECT_NEAR(got, want, tol * std::abs(want)) << "got " << got << ", want " << want;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const io::CaseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expect_mentions(const std::string& message, std::initializer_list<const char*> parts) {
+  ASSERT_FALSE(message.empty()) << "the input was accepted";
+  for (const char* p : parts)
+    EXPECT_NE(message.find(p), std::string::npos) << "'" << p << "' missing from: " << message;
+}
+
+// A fresh folder under the system temp dir for files a test writes.
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("centridem-test-design-" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void write(const fs::path& file, const std::string& text) {
+  std::ofstream(file) << text;
+}
+
+// (1/3) phi u_co/u* per unit I for the beam: k = I times this.
+double beam_k_per_I() {
+  const double omega = std::sqrt(50 * standard_gravity / 4.0);
+  const double u_star = std::sqrt(50 * standard_gravity * 0.037 * 0.6 * std::cos(24 * deg));
+  return 0.6 * omega * 0.037 * 0.037 / 1e-3 / u_star / 3.0;
+}
+
+DesignReport beam_with(const std::function<void(DesignSpec&)>& change) {
+  DesignSpec s = beam_flags();
+  change(s);
+  return compute_design(resolve_design(s));
+}
+
+}  // namespace
+
+TEST(DesignBeam, FlowScales) {
+  const DesignReport r = beam();
+  expect_rel(r.in.omega, 11.0736173);
+  expect_rel(r.flow.g_eff, 490.5, 1e-14);
+  expect_rel(r.u_star, 3.15399554);
+  expect_rel(r.surface_velocity, 7.77985566);
+  expect_rel(r.mean_velocity, 4.66791339);
+  expect_rel(r.froude, 1.48, 1e-12);
+  EXPECT_EQ(r.in.inertial_number_source, "default");
+  EXPECT_DOUBLE_EQ(r.in.inertial_number, 0.1);
+  EXPECT_DOUBLE_EQ(r.in.phi, 0.6);
+  EXPECT_DOUBLE_EQ(r.in.slope_deg, 24.0);
+  EXPECT_EQ(r.in.sense, +1);
+}
+
+TEST(DesignBeam, Coriolis) {
+  const DesignReport r = beam();
+  expect_rel(r.u_co, 15.1597821);
+  expect_rel(r.u_co_over_u_star, 4.80653251);
+  expect_rel(r.coriolis_correction, 0.0961306502);
+  expect_rel(r.surface_velocity_coriolis, 8.52773824);
+  expect_rel(r.surface_velocity_coriolis_article, 7.03197307);
+  expect_rel(r.delta_u_coriolis, 0.747882582);
+  // The column model is numerical: the design reports the theory module's solution ...
+  ASSERT_TRUE(r.surface_velocity_coriolis_ode);
+  expect_rel(*r.surface_velocity_coriolis_ode, theory::ColumnSolution(0.1, r.flow).velocity(0.037), 1e-12);
+  expect_rel(*r.coriolis_surface_ratio,
+             2 * 11.0736173 * *r.surface_velocity_coriolis_ode / (490.5 * 0.913545458), 1e-8);
+  // ... and more pressure than the local model (each layer carries the Coriolis load of
+  // everything faster above it) makes it faster than the local closed form.
+  EXPECT_GT(*r.surface_velocity_coriolis_ode, r.surface_velocity_coriolis);
+  EXPECT_EQ(design_json(r)["coriolis_sense"], "compressive");
+}
+
+// To first order in k the column model gives u(h) = u_B (1 + 1.6 k): with u = u_B y* inside
+// the pressure integral, int_y^h y* dy' = h (eta - (2/5) eta^(5/2)), eta = 1 - y/h, so
+// p/rho = phi g_eff cos(zeta) h eta (1 + 4k (1 - (2/5) eta^(3/2))) (2 omega u_B = 4k g_eff cos zeta),
+// and int_0^1 sqrt(eta) (1 + 2k - (4k/5) eta^(3/2)) d eta = (2/3)(1 + 2k) - 4k/15
+// = (2/3)(1 + 1.6 k). The dilating sense flips the sign.
+TEST(DesignBeam, ColumnModelFirstOrderInK) {
+  for (int sense : {+1, -1}) {
+    const double I = 1e-3 / beam_k_per_I();  // k = 1e-3
+    const DesignReport r = beam_with([&](DesignSpec& s) {
+      s.inertial_number = flag(I, "--inertial-number");
+      s.sense = flag(sense, "--sense");
+    });
+    expect_rel(r.coriolis_correction, 1e-3, 1e-9);
+    const double slope = (*r.surface_velocity_coriolis_ode / r.surface_velocity - 1.0) / r.coriolis_correction;
+    EXPECT_NEAR(slope, 1.6 * sense, 5e-3) << "sense " << sense;
+  }
+}
+
+TEST(DesignBeam, Curvature) {
+  const DesignReport r = beam();
+  expect_rel(r.R_over_h, 108.108108);
+  EXPECT_TRUE(r.curvature_ok);
+  expect_rel(r.curvature.deviation_downslope_end / deg, 6.20189686);
+  expect_rel(r.curvature.deviation_upslope_end / deg, 6.86028190);
+  expect_rel(r.curvature.deviation_surface / deg, 0.217400777, 1e-6);
+  expect_rel(r.curvature.change_over_depth, 0.00844315769);
+  expect_rel(r.curvature.change_along_flume, 0.101025927);
+  const auto j = design_json(r);
+  expect_rel(j["deviation_angle_deg"].get<double>(), 6.86028190);  // the larger, up-slope end
+  expect_rel(j["slope_upslope_end_deg"].get<double>(), 17.1397181);
+  expect_rel(j["slope_downslope_end_deg"].get<double>(), 30.2018969);
+  expect_rel(j["acf_change_depth"].get<double>(), 0.00844315769);
+  expect_rel(j["acf_change_length"].get<double>(), 0.101025927);
+  EXPECT_EQ(j["curvature_ok"], true);
+}
+
+TEST(DesignBeam, PrototypeScaling) {
+  const DesignReport r = beam();
+  const auto j = design_json(r);
+  // length x N, time x N, velocity 1:1, force x N^2, stress 1:1, N = 50
+  expect_rel(j["prototype_depth"].get<double>(), 1.85, 1e-14);
+  expect_rel(j["prototype_length"].get<double>(), 50.0, 1e-14);
+  expect_rel(j["prototype_diameter"].get<double>(), 0.05, 1e-14);
+  expect_rel(j["flow_duration"].get<double>(), 0.128537089);
+  expect_rel(j["prototype_flow_duration"].get<double>(), 50 * 0.128537089);
+  expect_rel(j["prototype_surface_velocity"].get<double>(), 7.77985566);
+  expect_rel(j["particle_weight"].get<double>(), 6.42062999e-4);
+  expect_rel(j["prototype_particle_weight"].get<double>(), 2500 * 6.42062999e-4);
+  expect_rel(j["basal_normal_stress"].get<double>(), 24869.2196);
+  expect_rel(j["prototype_basal_normal_stress"].get<double>(), 24869.2196);
+  expect_rel(j["basal_shear_stress"].get<double>(), 11072.4900);
+  expect_rel(j["prototype_basal_shear_stress"].get<double>(), 11072.4900);
+  EXPECT_DOUBLE_EQ(j["scale_length"].get<double>(), 50);
+  EXPECT_DOUBLE_EQ(j["scale_time"].get<double>(), 50);
+  EXPECT_DOUBLE_EQ(j["scale_velocity"].get<double>(), 1);
+  EXPECT_DOUBLE_EQ(j["scale_force"].get<double>(), 2500);
+  EXPECT_DOUBLE_EQ(j["scale_stress"].get<double>(), 1);
+  // The prototype grain's weight under 1 g is the model grain's under N g times N^2.
+  expect_rel(j["prototype_particle_weight"].get<double>(), 2500 * pi * std::pow(50e-3, 3) / 6 * standard_gravity, 1e-12);
+  // The prototype's u* under 1 g with depth N h equals the model's: velocity 1:1.
+  expect_rel(std::sqrt(standard_gravity * 1.85 * 0.6 * std::cos(24 * deg)), r.u_star, 1e-12);
+}
+
+TEST(DesignBeam, WarningsOfTheExample) {
+  const DesignReport r = beam();
+  ASSERT_EQ(r.warnings.size(), 2u);
+  EXPECT_TRUE(r.has_warning("slope-variation"));  // 6.9 deg > 1 deg
+  EXPECT_TRUE(r.has_warning("supercritical"));    // Fr = 1.48 > 1
+  const auto j = design_json(r);
+  ASSERT_EQ(j["warnings"].size(), 2u);
+  EXPECT_EQ(j["warning_codes"][0], "slope-variation");
+}
+
+TEST(DesignBeam, JsonHasEveryDocumentedKeyAndNoNaN) {
+  const auto j = design_json(beam());
+  for (const char* key :
+       {"u_star", "surface_velocity", "surface_velocity_coriolis", "surface_velocity_coriolis_ode",
+        "surface_velocity_coriolis_article", "u_co_over_u_star", "coriolis_correction", "delta_u_coriolis",
+        "delta_u_coriolis_ode", "froude", "omega", "N", "R_over_h", "coriolis_sense", "deviation_angle_deg",
+        "acf_change_depth", "acf_change_length", "curvature_ok", "prototype_depth", "prototype_length",
+        "prototype_diameter", "prototype_flow_duration", "warnings", "warning_codes", "inertial_number",
+        "inertial_number_source", "results_fit_a", "results_fit_b"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const auto& [key, value] : j.items()) {
+    EXPECT_FALSE(value.is_object()) << key << ": the object is flat";
+    if (value.is_number_float()) {
+      EXPECT_TRUE(std::isfinite(value.get<double>())) << key;
+    }
+  }
+}
+
+TEST(DesignBeam, TableHasEveryGroupWithUnits) {
+  const std::string t = design_table(beam());
+  for (const char* part : {"inputs\n", "flow scales", "Coriolis (compressive", "curvature\n", "prototype equivalents",
+                           "warnings\n", "[supercritical]", "3.154  m/s", "108.1  -", "6.86  deg", "1.85  m"})
+    EXPECT_NE(t.find(part), std::string::npos) << part << " missing from\n" << t;
+}
+
+TEST(DesignInputs, NAndOmegaAreEquivalent) {
+  const DesignReport by_N = beam();
+  const DesignReport by_omega = beam_with([](DesignSpec& s) {
+    s.N.reset();
+    s.omega = flag(std::sqrt(50 * standard_gravity / 4.0), "--omega");
+  });
+  expect_rel(by_omega.in.N, 50.0, 1e-14);  // N = omega^2 R / g
+  expect_rel(by_omega.u_star, by_N.u_star, 1e-14);
+  expect_rel(by_omega.surface_velocity_coriolis, by_N.surface_velocity_coriolis, 1e-14);
+  expect_rel(*by_omega.surface_velocity_coriolis_ode, *by_N.surface_velocity_coriolis_ode, 1e-12);
+  // omega = 10 rad/s at R = 4 m: N = 100 * 4 / 9.81 = 40.7747197
+  const DesignReport ten = beam_with([](DesignSpec& s) {
+    s.N.reset();
+    s.omega = flag(10.0, "--omega");
+  });
+  expect_rel(ten.in.N, 40.7747197);
+}
+
+TEST(DesignInputs, FlagsOverrideTheFile) {
+  const DesignSpec file = parse_design_toml("radius = 2.0\nN = 10\nslope = 30\nsense = \"dilating\"\n"
+                                            "diameter = 1e-3\ndepth = 0.037\nlength = 1\ninertial_number = 0.2\n",
+                                            "plan.toml");
+  DesignSpec flags;
+  flags.radius = flag(4.0, "--radius");
+  flags.omega = flag(10.0, "--omega");  // replaces the file's N: the pair is taken from the flags
+  const DesignInput in = resolve_design(flags, file);
+  EXPECT_DOUBLE_EQ(in.radius, 4.0);
+  EXPECT_DOUBLE_EQ(in.omega, 10.0);
+  EXPECT_DOUBLE_EQ(in.slope_deg, 30.0);
+  EXPECT_EQ(in.sense, -1);
+  EXPECT_DOUBLE_EQ(in.inertial_number, 0.2);
+  EXPECT_EQ(in.inertial_number_source, "given");
+}
+
+TEST(DesignInputs, ExampleFileIsTheBeam) {
+  const DesignSpec file = load_design_file(fs::path(CENTRIDEM_SOURCE_DIR) / "examples/design-beam.toml");
+  const DesignReport r = compute_design(resolve_design({}, file));
+  const DesignReport b = beam();
+  EXPECT_DOUBLE_EQ(r.surface_velocity_coriolis, b.surface_velocity_coriolis);
+  EXPECT_DOUBLE_EQ(r.basal_normal_stress, b.basal_normal_stress);
+  EXPECT_DOUBLE_EQ(r.curvature.deviation_upslope_end, b.curvature.deviation_upslope_end);
+}
+
+TEST(DesignInputs, Sense) {
+  EXPECT_EQ(parse_sense("+1"), 1);
+  EXPECT_EQ(parse_sense("1"), 1);
+  EXPECT_EQ(parse_sense("compressive"), 1);
+  EXPECT_EQ(parse_sense("-1"), -1);
+  EXPECT_EQ(parse_sense("dilating"), -1);
+  EXPECT_FALSE(parse_sense("0"));
+  EXPECT_FALSE(parse_sense("2"));
+  const DesignReport r = beam_with([](DesignSpec& s) { s.sense = flag(-1, "--sense"); });
+  EXPECT_EQ(design_json(r)["coriolis_sense"], "dilating");
+  expect_rel(r.surface_velocity_coriolis, 7.03197307);  // the local model takes the minus sign
+  expect_rel(r.delta_u_coriolis, -0.747882582);
+}
+
+TEST(DesignInputs, BadFlagsNameTheFlag) {
+  using Change = std::function<void(DesignSpec&)>;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::pair<Change, std::vector<const char*>>> cases = {
+      {[](DesignSpec& s) { s.radius = flag(-1.0, "--radius"); }, {"--radius", "-1", "> 0", "m"}},
+      {[](DesignSpec& s) { s.radius.reset(); }, {"--radius", "required"}},
+      {[&](DesignSpec& s) { s.radius = flag(nan, "--radius"); }, {"--radius", "nan"}},
+      {[](DesignSpec& s) { s.N = flag(0.0, "--N"); }, {"--N", "0", "> 0"}},
+      {[](DesignSpec& s) { s.N.reset(); s.omega = flag(-2.0, "--omega"); }, {"--omega", "-2", "rad/s"}},
+      {[](DesignSpec& s) { s.omega = flag(2.0, "--omega"); }, {"--N and --omega", "exactly one"}},
+      {[](DesignSpec& s) { s.N.reset(); }, {"--N or --omega", "required"}},
+      {[](DesignSpec& s) { s.sense = flag(0, "--sense"); }, {"--sense", "+1 or -1"}},
+      {[](DesignSpec& s) { s.slope_deg = flag(0.0, "--slope"); }, {"--slope", "0 < slope < 90", "deg"}},
+      {[](DesignSpec& s) { s.slope_deg = flag(90.0, "--slope"); }, {"--slope", "90"}},
+      {[](DesignSpec& s) { s.diameter = flag(0.0, "--diameter"); }, {"--diameter", "> 0"}},
+      {[](DesignSpec& s) { s.diameter.reset(); }, {"--diameter", "required"}},
+      {[](DesignSpec& s) { s.depth = flag(-0.1, "--depth"); }, {"--depth", "> 0"}},
+      {[](DesignSpec& s) { s.depth = flag(5e-4, "--depth"); }, {"--depth", "0.0005", "diameter"}},
+      {[](DesignSpec& s) { s.depth = flag(4.0, "--depth"); }, {"--depth", "radius"}},
+      {[](DesignSpec& s) { s.length = flag(0.0, "--length"); }, {"--length", "> 0"}},
+      {[](DesignSpec& s) { s.length.reset(); }, {"--length", "required"}},
+      {[](DesignSpec& s) { s.phi = flag(0.0, "--phi"); }, {"--phi", "0 < phi <= 0.74"}},
+      {[](DesignSpec& s) { s.phi = flag(0.75, "--phi"); }, {"--phi", "0.75"}},
+      {[](DesignSpec& s) { s.inertial_number = flag(0.0, "--inertial-number"); }, {"--inertial-number", "> 0"}},
+      {[](DesignSpec& s) { s.density = flag(-5.0, "--density"); }, {"--density", "kg/m^3"}},
+      {[](DesignSpec& s) {
+         s.inertial_number = flag(0.1, "--inertial-number");
+         s.results = flag(fs::path("results.csv"), "--results");
+       },
+       {"--inertial-number and --results"}},
+      {[](DesignSpec& s) { s.scenario = flag(std::string("Ng"), "--scenario"); }, {"--scenario", "--results"}},
+      {[](DesignSpec& s) { s.results = flag(fs::path("/nonexistent/results.csv"), "--results"); },
+       {"--results", "/nonexistent/results.csv", "does not exist"}},
+  };
+  for (const auto& [change, parts] : cases) {
+    const std::string msg = error_of([&] { beam_with(change); });
+    ASSERT_FALSE(msg.empty()) << "accepted; expected an error mentioning " << parts.front();
+    for (const char* p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' missing from: " << msg;
+  }
+}
+
+TEST(DesignInputs, BadFileNamesTheKey) {
+  auto parse = [](const std::string& text) { return error_of([&] { parse_design_toml(text, "plan.toml"); }); };
+  expect_mentions(parse("radus = 4\n"), {"plan.toml", "radus", "unknown key", "did you mean 'radius'"});
+  expect_mentions(parse("radius = \"four\"\n"), {"plan.toml: radius", "a number", "string"});
+  expect_mentions(parse("sense = 3\n"), {"plan.toml: sense", "+1"});
+  expect_mentions(parse("radius = \n"), {"plan.toml", "TOML syntax error"});
+  expect_mentions(parse("[design]\nradius = 4\n"), {"plan.toml: design", "unknown key"});
+  // Range errors of file values name the file and key, not a flag.
+  const DesignSpec file = parse_design_toml("radius = -4\n", "plan.toml");
+  EXPECT_NO_THROW(resolve_design(beam_flags(), file));  // the flag wins over the bad file value
+  DesignSpec flags = beam_flags();
+  flags.radius.reset();
+  expect_mentions(error_of([&] { resolve_design(flags, file); }), {"plan.toml: radius", "-4"});
+  expect_mentions(error_of([] { load_design_file("/nonexistent/plan.toml"); }), {"--file", "does not exist"});
+  // A relative results path in a file is relative to the file's folder.
+  const DesignSpec rel = parse_design_toml("results = \"sweep/results.csv\"\n", "dir/plan.toml", "dir");
+  EXPECT_EQ(rel.results->value, fs::path("dir/sweep/results.csv"));
+  EXPECT_EQ(rel.results->origin, "dir/plan.toml: results");
+}
+
+// ---- warnings, each just below and just above its threshold ------------------------------
+
+TEST(DesignWarnings, CurvatureAtRoverH50) {
+  // h = 1/32 m is exact in binary, so R = 50 h = 1.5625 m gives R/h = 50 exactly: ok.
+  auto at = [](double R) {
+    return beam_with([&](DesignSpec& s) {
+      s.depth = flag(0.03125, "--depth");
+      s.radius = flag(R, "--radius");
+    });
+  };
+  EXPECT_FALSE(at(1.5625).has_warning("curvature"));
+  EXPECT_TRUE(at(1.5625).curvature_ok);
+  EXPECT_FALSE(at(1.5625 * (1 + 1e-9)).has_warning("curvature"));
+  EXPECT_TRUE(at(1.5625 * (1 - 1e-9)).has_warning("curvature"));
+  EXPECT_FALSE(at(1.5625 * (1 - 1e-9)).curvature_ok);
+}
+
+TEST(DesignWarnings, SlopeVariationAtOneDegree) {
+  // The up-slope end deviates more: atan(L cos / (2R - L sin)) = 1 deg at
+  // L = 2 R t / (cos + t sin), t = tan(1 deg) = 0.0174550649, for R = 4 m:
+  // 0.139640519 / (0.913545458 + 0.00709961) = 0.139640519 / 0.920645072 = 0.151676823 m.
+  const double t = std::tan(1 * deg);
+  const double L1 = 2 * 4.0 * t / (std::cos(24 * deg) + t * std::sin(24 * deg));
+  expect_rel(L1, 0.151676823);
+  auto at = [](double L) { return beam_with([&](DesignSpec& s) { s.length = flag(L, "--length"); }); };
+  EXPECT_FALSE(at(L1 * (1 - 1e-6)).has_warning("slope-variation"));
+  EXPECT_TRUE(at(L1 * (1 + 1e-6)).has_warning("slope-variation"));
+}
+
+TEST(DesignWarnings, SupercriticalAtFroude1) {
+  // Fr = (2/5) I h/d = 1 at I = 2.5 / 37 = 0.0675675676.
+  auto at = [](double I) { return beam_with([&](DesignSpec& s) { s.inertial_number = flag(I, "--inertial-number"); }); };
+  const double I1 = 2.5 / 37;
+  EXPECT_FALSE(at(I1 * (1 - 1e-9)).has_warning("supercritical"));
+  EXPECT_TRUE(at(I1 * (1 + 1e-9)).has_warning("supercritical"));
+}
+
+TEST(DesignWarnings, CoriolisDominatesAtKQuarter) {
+  for (int sense : {+1, -1}) {
+    auto at = [&](double k) {
+      return beam_with([&](DesignSpec& s) {
+        s.inertial_number = flag(k / beam_k_per_I(), "--inertial-number");
+        s.sense = flag(sense, "--sense");
+      });
+    };
+    EXPECT_FALSE(at(0.25 * (1 - 1e-9)).has_warning("coriolis-dominates")) << sense;
+    EXPECT_TRUE(at(0.25 * (1 + 1e-9)).has_warning("coriolis-dominates")) << sense;
+  }
+}
+
+TEST(DesignWarnings, DilatingClosedFormAtKHalf) {
+  auto at = [](double k, int sense) {
+    return beam_with([&](DesignSpec& s) {
+      s.inertial_number = flag(k / beam_k_per_I(), "--inertial-number");
+      s.sense = flag(sense, "--sense");
+    });
+  };
+  EXPECT_FALSE(at(0.5 * (1 - 1e-9), -1).has_warning("dilating-closed-form"));
+  EXPECT_TRUE(at(0.5 * (1 + 1e-9), -1).has_warning("dilating-closed-form"));
+  EXPECT_FALSE(at(0.5 * (1 + 1e-9), +1).has_warning("dilating-closed-form"));  // compressive: exact at any k
+}
+
+// The column model lifts off at k = 1: at the threshold U = g_eff cos zeta / (2 omega), the
+// unloaded surface gives p = c z^4 with z the depth (from dp/dz = phi w, dw/dz = (2 omega I/d)
+// sqrt(p)), w(z) = (2 omega I/d)^2 phi z^3 / 36, and w(h) = g_eff cos zeta reads k^2 = 1.
+TEST(DesignWarnings, DilatingLiftOffAtK1) {
+  auto at = [](double k, int sense) {
+    return beam_with([&](DesignSpec& s) {
+      s.inertial_number = flag(k / beam_k_per_I(), "--inertial-number");
+      s.sense = flag(sense, "--sense");
+    });
+  };
+  const DesignReport below = at(0.999, -1), above = at(1.001, -1);
+  EXPECT_FALSE(below.has_warning("dilating-liftoff"));
+  ASSERT_TRUE(below.surface_velocity_coriolis_ode);
+  EXPECT_NEAR(*below.coriolis_surface_ratio, 1.0, 1e-6);  // the surface is nearly unloaded
+  EXPECT_TRUE(above.has_warning("dilating-liftoff"));
+  EXPECT_FALSE(above.surface_velocity_coriolis_ode);
+  EXPECT_TRUE(design_json(above)["surface_velocity_coriolis_ode"].is_null());
+  EXPECT_NE(design_table(above).find("no steady flow"), std::string::npos);
+  EXPECT_FALSE(at(1.001, +1).has_warning("dilating-liftoff"));
+  ASSERT_TRUE(at(1.001, +1).surface_velocity_coriolis_ode);
+}
+
+// ---- I(N) from a sweep's results.csv --------------------------------------------------------
+
+TEST(DesignResults, PowerLawFitRecoversAandB) {
+  // I = 0.05 N^(1/6) exactly at the study's N values.
+  const std::vector<double> N{1, 2, 5, 10, 20, 50};
+  std::vector<double> I;
+  for (double n : N) I.push_back(0.05 * std::pow(n, 1.0 / 6));
+  const PowerLawFit f = fit_power_law(N, I);
+  expect_rel(f.a, 0.05, 1e-12);
+  expect_rel(f.b, 1.0 / 6, 1e-12);
+  expect_rel(f.r2, 1.0, 1e-12);
+  EXPECT_EQ(f.points, 6u);
+  EXPECT_DOUBLE_EQ(f.N_min, 1);
+  EXPECT_DOUBLE_EQ(f.N_max, 50);
+  // Noise symmetric in log space (factors e^(+/-0.1) in pairs at each N) leaves a, b as they are.
+  std::vector<double> N2, I2;
+  for (double n : N)
+    for (double s : {+0.1, -0.1}) {
+      N2.push_back(n);
+      I2.push_back(0.05 * std::pow(n, 1.0 / 6) * std::exp(s));
+    }
+  const PowerLawFit g = fit_power_law(N2, I2);
+  expect_rel(g.a, 0.05, 1e-12);
+  expect_rel(g.b, 1.0 / 6, 1e-12);
+  EXPECT_LT(g.r2, 1.0);
+  EXPECT_THROW(fit_power_law({10, 10}, {0.1, 0.2}), std::invalid_argument);
+  EXPECT_THROW(fit_power_law({10}, {0.1}), std::invalid_argument);
+}
+
+TEST(DesignResults, FromResultsCsv) {
+  const fs::path dir = temp_dir("results");
+  // Comments, extra columns, a quoted error text with a comma, failed rows (empty, nan).
+  std::string csv = "# centridem 0.1.0 (commit test)\ncase,scenario,N,log_R_over_H0,I_fit,error\n";
+  for (double n : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0})
+    for (const char* sc : {"centrifugal+coriolis", "Ng"})
+      csv += fmt::format("N{}-{},{},{},5,{:.17g},\n", n, sc, sc, n, (sc[0] == 'N' ? 0.08 : 0.05) * std::pow(n, 1.0 / 6));
+  csv += "N3-failed,Ng,3,5,,\"blow-up, at t = 0.1 s\"\nN4-failed,Ng,4,5,nan,\n";
+  write(dir / "results.csv", csv);
+
+  const PowerLawFit one = fit_results_csv(dir / "results.csv", "centrifugal+coriolis", "--results");
+  expect_rel(one.a, 0.05, 1e-12);
+  expect_rel(one.b, 1.0 / 6, 1e-12);
+  EXPECT_EQ(one.points, 6u);
+
+  auto run = [&](const char* scenario, double N) {
+    return beam_with([&](DesignSpec& s) {
+      s.results = flag(dir / "results.csv", "--results");
+      if (scenario) s.scenario = flag(std::string(scenario), "--scenario");
+      s.N = flag(N, "--N");
+    });
+  };
+  const DesignReport r = run("centrifugal+coriolis", 50);
+  EXPECT_EQ(r.in.inertial_number_source, "results.csv fit");
+  expect_rel(r.in.inertial_number, 0.05 * std::pow(50.0, 1.0 / 6), 1e-12);
+  EXPECT_FALSE(r.has_warning("extrapolated-I"));  // N = 50 is the sweep's largest
+  EXPECT_FALSE(r.has_warning("mixed-scenarios"));
+  EXPECT_TRUE(run("centrifugal+coriolis", 50 * (1 + 1e-9)).has_warning("extrapolated-I"));
+  EXPECT_TRUE(run("centrifugal+coriolis", 0.999).has_warning("extrapolated-I"));
+  const DesignReport mixed = run(nullptr, 10);
+  EXPECT_TRUE(mixed.has_warning("mixed-scenarios"));
+  EXPECT_EQ(mixed.in.fit->points, 12u);
+  const auto j = design_json(r);
+  expect_rel(j["results_fit_b"].get<double>(), 1.0 / 6, 1e-12);
+  EXPECT_EQ(j["results_fit_points"], 6);
+}
+
+TEST(DesignResults, ClearErrors) {
+  const fs::path dir = temp_dir("results-bad");
+  write(dir / "no-I.csv", "N,R\n1,2\n");
+  write(dir / "no-N.csv", "scenario,I_fit\nNg,0.1\n");
+  write(dir / "one-N.csv", "N,I_fit\n10,0.1\n10,0.2\n20,\n");
+  write(dir / "no-scenario.csv", "N,I_fit\n10,0.1\n20,0.2\n");
+  expect_mentions(error_of([&] { fit_results_csv(dir / "no-I.csv", "", "--results"); }),
+                  {"--results", "no-I.csv", "I_fit", "found: N, R"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "no-N.csv", "", "--results"); }), {"--results", "'N'"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "one-N.csv", "", "--results"); }),
+                  {"--results", "2 usable rows of 3", "distinct N"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "no-scenario.csv", "Ng", "--results"); }),
+                  {"--results", "no scenario column"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "absent.csv", "", "plan.toml: results"); }),
+                  {"plan.toml: results", "does not exist"});
+}
