@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace centridem {
@@ -157,7 +158,7 @@ void Engine::compute_forces() {
   buffers_.resize(threads);
   for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
     ThreadForces& b = buffers_[t];
-    b.reset(n);
+    b.reset(n, t == 0 ? &p : nullptr);
     for (std::size_t i = begin; i < end; ++i) {
       visit_pairs_of(sys_, neighbors_, i, [&](std::size_t j, const Vec3&, const contact::Force& f) {
         b.add(i, f.on_i, f.torque_i);
@@ -172,9 +173,9 @@ void Engine::compute_forces() {
   for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
     ThreadForces& mine = buffers_[t];
     for (std::size_t i = begin; i < end; ++i) {
-      double f[6] = {0, 0, 0, 0, 0, 0};
-      for (const ThreadForces& b : buffers_)
-        for (int c = 0; c < 6; ++c) f[c] += b.f[c][i];
+      double f[6] = {p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]};
+      for (std::size_t b = 1; b < buffers_.size(); ++b)
+        for (int c = 0; c < 6; ++c) f[c] += buffers_[b].f[c][i];
       if (p.fixed[i]) {
         // Fixed particles never move; their entries would only mislead.
         for (double& v : f) v = 0.0;
@@ -198,8 +199,19 @@ void Engine::compute_forces() {
   }
 }
 
-void Engine::ThreadForces::reset(std::size_t n) {
-  for (auto& v : f) v.assign(n, 0.0);
+void Engine::ThreadForces::reset(std::size_t n, Particles* direct) {
+  if (direct) {
+    std::vector<double>* arrays[6] = {&direct->fx, &direct->fy, &direct->fz, &direct->tx, &direct->ty, &direct->tz};
+    for (int c = 0; c < 6; ++c) {
+      std::fill(arrays[c]->begin(), arrays[c]->end(), 0.0);
+      f[c] = arrays[c]->data();
+    }
+  } else {
+    for (int c = 0; c < 6; ++c) {
+      storage[c].assign(n, 0.0);
+      f[c] = storage[c].data();
+    }
+  }
   base = {};
   contacts = 0;
 }

@@ -45,12 +45,14 @@ class Engine {
   void rotate_half();
   void drift();
 
-  // One thread's share of the pair forces and torques (fx, fy, fz, tx, ty, tz).
+  // One thread's share of the pair forces and torques (fx, fy, fz, tx, ty, tz). Thread 0
+  // sums straight into the particles' arrays, so one thread needs no buffer and no pass.
   struct ThreadForces {
-    std::vector<double> f[6];
+    double* f[6] = {};
+    std::vector<double> storage[6];
     Vec3 base{};
     std::size_t contacts = 0;
-    void reset(std::size_t n);
+    void reset(std::size_t n, Particles* direct);
     void add(std::size_t i, const Vec3& force, const Vec3& torque) {
       f[0][i] += force.x; f[1][i] += force.y; f[2][i] += force.z;
       f[3][i] += torque.x; f[4][i] += torque.y; f[5][i] += torque.z;
