@@ -19,7 +19,28 @@ std::size_t Particles::add(const Vec3& p, double r, double density, bool is_fixe
   inv_mass.push_back(is_fixed ? 0.0 : 1.0 / m);
   inv_inertia.push_back(is_fixed ? 0.0 : 1.0 / sphere_inertia(m, r));
   fixed.push_back(is_fixed ? 1 : 0);
+  id.push_back(static_cast<std::uint32_t>(size() - 1));
   return size() - 1;
+}
+
+namespace {
+template <class T>
+void apply_order(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::vector<T>& scratch) {
+  scratch.resize(v.size());
+  for (std::size_t i = 0; i < order.size(); ++i) scratch[i] = v[order[i]];
+  v.swap(scratch);
+}
+}  // namespace
+
+void Particles::permute(const std::vector<std::uint32_t>& order) {
+  std::vector<double> scratch;
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &mass, &inv_mass,
+                  &inv_inertia})
+    apply_order(*v, order, scratch);
+  std::vector<std::uint8_t> scratch8;
+  apply_order(fixed, order, scratch8);
+  std::vector<std::uint32_t> scratch32;
+  apply_order(id, order, scratch32);
 }
 
 void Particles::clear_forces() {

@@ -19,6 +19,7 @@ struct Particles {
   std::vector<double> inv_mass;     // 1/kg; zero for fixed particles
   std::vector<double> inv_inertia;  // 1/(kg m^2); zero for fixed particles
   std::vector<std::uint8_t> fixed;  // 1: part of the rough base, never moves
+  std::vector<std::uint32_t> id;    // order of insertion; follows the particle when reordered
 
   std::size_t size() const { return x.size(); }
 
@@ -35,6 +36,8 @@ struct Particles {
   void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x; wy[i] = w.y; wz[i] = w.z; }
 
   void clear_forces();
+  // Reorders every array: the particle now at i is the one that was at order[i].
+  void permute(const std::vector<std::uint32_t>& order);
   std::size_t flowing_count() const;
   double flowing_mass() const;
 };

@@ -78,6 +78,11 @@ void Engine::refresh() {
   compute_forces();
 }
 
+void Engine::reorder() {
+  sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
+  neighbors_.build(sys_.particles, sys_.box);
+}
+
 void Engine::run(long long steps) {
   for (long long s = 0; s < steps; ++s) step();
 }
@@ -87,7 +92,12 @@ void Engine::step() {
   rotate_half();
   drift();
   rotate_half();
-  if (neighbors_.needs_rebuild(sys_.particles, sys_.box)) neighbors_.build(sys_.particles, sys_.box);
+  // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
+  // when the list was last built) keeps a resumed run on the same bits.
+  if (sys_.particles.size() > 64 && (sys_.step + 1) % reorder_interval == 0)
+    reorder();
+  else if (neighbors_.needs_rebuild(sys_.particles, sys_.box))
+    neighbors_.build(sys_.particles, sys_.box);
   compute_forces();
   half_kick();
   sys_.time += sys_.dt;

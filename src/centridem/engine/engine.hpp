@@ -20,6 +20,9 @@ struct ContactSample {
 
 class Engine {
  public:
+  // Steps between spatial reorderings of the particles (cache locality of the force loop).
+  static constexpr long long reorder_interval = 500;
+
   Engine(System& system, double skin);
 
   // Computes the forces of the current state; called by the constructor and whenever the
@@ -27,6 +30,9 @@ class Engine {
   void refresh();
   void step();
   void run(long long steps);
+  // Sorts the particles in space and rebuilds the list; forces stay valid (they move with
+  // their particles). Done every reorder_interval steps, and by callers at set-up.
+  void reorder();
 
   System& system() { return sys_; }
   const System& system() const { return sys_; }

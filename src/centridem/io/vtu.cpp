@@ -128,7 +128,7 @@ void write_vtu(const std::filesystem::path& file, const Particles& p, double tim
   point_data.push_back(vector3("angular_velocity", p.wx, p.wy, p.wz));
   point_data.push_back(vector3("force", p.fx, p.fy, p.fz));
   point_data.push_back(integers<std::uint8_t>("fixed", "UInt8", n, [&p](std::size_t k) { return p.fixed[k]; }));
-  point_data.push_back(integers<std::int64_t>("id", "Int64", n, [](std::size_t k) { return k; }));
+  point_data.push_back(integers<std::int64_t>("id", "Int64", n, [&p](std::size_t k) { return p.id[k]; }));
   Block points = vector3("Points", p.x, p.y, p.z);
   std::vector<Block> cells;
   cells.push_back(integers<std::int64_t>("connectivity", "Int64", n, [](std::size_t k) { return k; }));

@@ -25,19 +25,23 @@ bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
   return moved;
 }
 
-void NeighborList::build(const Particles& p, const Box& box) {
+double NeighborList::cutoff(const Particles& p) const {
   const double r_max = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
-  const double cutoff = 2.0 * r_max + skin_;
+  return 2.0 * r_max + skin_;
+}
+
+void NeighborList::build(const Particles& p, const Box& box) {
+  const double reach = cutoff(p);
   const Vec3 L = box.length();
   // A periodic direction needs at least three cells, or the 27-cell stencil would visit
   // the same neighbour cell twice; such small boxes fall back to the all-pairs search.
   bool cells_ok = true;
   for (int d = 0; d < 3; ++d) {
     const double len = d == 0 ? L.x : d == 1 ? L.y : L.z;
-    if (box.periodic[d] && std::floor(len / cutoff) < 3) cells_ok = false;
+    if (box.periodic[d] && std::floor(len / reach) < 3) cells_ok = false;
   }
   if (cells_ok && p.size() > 64) {
-    build_cells(p, box, cutoff);
+    build_cells(p, box, Grid(p, box, reach));
   } else {
     build_all_pairs(p, box);
   }
@@ -63,12 +67,17 @@ void NeighborList::build_all_pairs(const Particles& p, const Box& box) {
   offsets_[n] = static_cast<std::uint32_t>(partners_.size());
 }
 
-void NeighborList::build_cells(const Particles& p, const Box& box, double cutoff) {
+std::vector<std::uint32_t> NeighborList::spatial_order(const Particles& p, const Box& box) const {
+  return Grid(p, box, cutoff(p)).members;
+}
+
+// Cells of at least the cutoff in each direction; particles listed cell by cell (counting
+// sort, so the order within a cell is the particles' index order: deterministic).
+NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
   const std::size_t n = p.size();
   const Vec3 L = box.length();
   const std::array<double, 3> len{L.x, L.y, L.z};
   const std::array<double, 3> lo{box.lo.x, box.lo.y, box.lo.z};
-  std::array<int, 3> cells{};
   std::array<double, 3> inv_cell{};
   for (int d = 0; d < 3; ++d) {
     cells[d] = std::max(1, static_cast<int>(std::floor(len[d] / cutoff)));
@@ -80,18 +89,25 @@ void NeighborList::build_cells(const Particles& p, const Box& box, double cutoff
     return std::clamp(c, 0, cells[d] - 1);
   };
   const std::size_t n_cells = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
-  std::vector<std::uint32_t> cell_of(n), cell_start(n_cells + 1, 0), cell_members(n);
+  cell_of.resize(n);
+  start.assign(n_cells + 1, 0);
+  members.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const int cx = cell_coord(p.x[i], 0), cy = cell_coord(p.y[i], 1), cz = cell_coord(p.z[i], 2);
     cell_of[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(cz) * cells[1] + cy) * cells[0] + cx);
-    ++cell_start[cell_of[i] + 1];
+    ++start[cell_of[i] + 1];
   }
-  for (std::size_t c = 0; c < n_cells; ++c) cell_start[c + 1] += cell_start[c];
-  {
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-  }
+  for (std::size_t c = 0; c < n_cells; ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+}
 
+void NeighborList::build_cells(const Particles& p, const Box& box, const Grid& grid) {
+  const std::size_t n = p.size();
+  const auto& cells = grid.cells;
+  const auto& cell_of = grid.cell_of;
+  const auto& cell_start = grid.start;
+  const auto& cell_members = grid.members;
   offsets_.assign(n + 1, 0);
   partners_.clear();
   std::vector<std::uint32_t> found;

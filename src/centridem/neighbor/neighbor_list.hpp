@@ -2,6 +2,7 @@
 // Verlet neighbour list built from a cell grid: a half list (each pair once, j > i) of all
 // pairs closer than r_i + r_j + skin, valid until some particle has moved more than half
 // the skin since the build. Pairs of two fixed particles are left out: they never interact.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -16,6 +17,9 @@ class NeighborList {
   explicit NeighborList(double skin) : skin_(skin) {}
 
   bool needs_rebuild(const Particles&, const Box&) const;
+  // The particles in cell order (z, y, x of the search grid): neighbours in space become
+  // neighbours in memory, which keeps the force loop in cache.
+  std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
   void build(const Particles&, const Box&);
 
   double skin() const { return skin_; }
@@ -26,7 +30,13 @@ class NeighborList {
   const std::vector<std::uint32_t>& partners() const { return partners_; }
 
  private:
-  void build_cells(const Particles&, const Box&, double cutoff);
+  struct Grid {
+    Grid(const Particles&, const Box&, double cutoff);
+    std::array<int, 3> cells{};
+    std::vector<std::uint32_t> cell_of, start, members;
+  };
+  double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
+  void build_cells(const Particles&, const Box&, const Grid&);
   void build_all_pairs(const Particles&, const Box&);
 
   double skin_;

@@ -85,7 +85,7 @@ struct FlowDetector {
   bool done = false;           // steady decided (or time limit reached): measure next
 };
 
-constexpr char checkpoint_magic[9] = "CDEMCK01";
+constexpr char checkpoint_magic[9] = "CDEMCK02";
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ChuteResult& r,
                      const FlowDetector& f, const System& s) {
@@ -102,6 +102,7 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
                         &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
     w.put_vector(*v);
   w.put_vector(p.fixed);
+  w.put_vector(p.id);
   w.write(file, checkpoint_magic);
 }
 
@@ -128,10 +129,11 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Chute
                   &p.tz, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
     *v = in.get_vector<double>();
   p.fixed = in.get_vector<std::uint8_t>();
+  p.id = in.get_vector<std::uint32_t>();
   const std::size_t n = p.x.size();
   for (const auto* v : {&p.vz, &p.tz, &p.inv_inertia})
     if (v->size() != n) throw std::runtime_error(file.string() + " is inconsistent (array sizes differ)");
-  if (p.fixed.size() != n || !in.at_end()) throw std::runtime_error(file.string() + " is inconsistent");
+  if (p.fixed.size() != n || p.id.size() != n || !in.at_end()) throw std::runtime_error(file.string() + " is inconsistent");
 }
 
 }  // namespace
@@ -181,6 +183,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     int k = 0;
     for (auto* v : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz}) *v = std::move(saved_forces[k++]);
   } else {
+    engine.reorder();
     if (!have_packing) {
       const auto settled = scenario::settle(engine, c, [&](double t, double ke) {
         report("compaction", t, c.run.settle_max_time, 0, ke);
