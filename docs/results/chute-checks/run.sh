@@ -4,15 +4,22 @@
 #   ng-N1             uniform 1 g, started from ng-N50's flowing state scaled by 1/sqrt(50)
 #   centrifugal-N10   rotating frame without Coriolis, N = 10, log(R/H0) = 3
 #   coriolis-N10      full rotating frame, N = 10, log(R/H0) = 3
-# Usage: bash docs/results/chute-checks/run.sh [CASE ...]   (default: all, two at a time)
+# Usage: bash docs/results/chute-checks/run.sh [CASE ...]   (default: all, one after another)
+# Rerunning it skips finished cases and resumes interrupted ones from their checkpoints.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 top=$(cd "$here/../../.." && pwd)
 exe=${CENTRIDEM:-$top/build/centridem}
 out=${OUT:-$here}
-run() {  # name, overrides...
+run() {  # name, overrides...: a finished case is kept, an interrupted one resumed
   local name=$1; shift
-  "$exe" run "$here/base.toml" --out "$out/$name" --force "$@" > "$out/$name.log" 2>&1
+  if [ -f "$out/$name/summary.json" ]; then
+    echo "$name: done"
+  elif [ -f "$out/$name/checkpoint.bin" ]; then
+    "$exe" run --resume "$out/$name" --checkpoint-interval 300 >> "$out/$name.log" 2>&1
+  else
+    "$exe" run "$here/base.toml" --out "$out/$name" --force --checkpoint-interval 300 "$@" > "$out/$name.log" 2>&1
+  fi
 }
 cases=("$@")
 [ ${#cases[@]} -gt 0 ] || cases=(ng-N50 centrifugal-N10 coriolis-N10 ng-N1)
