@@ -50,11 +50,17 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["log_R_over_H0"] = c.field.log_R_over_H0;
   j["slope_deg"] = c.field.slope_deg;
   j["mu_eff"] = number(r.mu_eff);
+  j["mu_eff_error"] = number(r.mu_eff_error);
   j["basal_force_ratio"] = number(r.basal_force_ratio);
+  j["basal_force_ratio_error"] = number(r.basal_force_ratio_error);
   j["phi_star"] = number(r.flow.phi_star);
+  j["phi_star_error"] = number(r.phi_star_error);
   j["flow_height_d"] = number(r.flow.h / d);
+  j["flow_height_d_error"] = number(r.flow_height_error / d);
   j["H0_d"] = number(r.H0 / d);
   j["surface_velocity"] = number(r.surface_velocity);
+  j["surface_velocity_error"] = number(r.surface_velocity_error);
+  j["error_blocks"] = r.error_blocks;
   j["surface_velocity_fit"] = number(study::fitted_velocity(r, c, r.headline_fit.model, r.flow.h));
   j["mean_velocity"] = number(r.mean_velocity);
   j["u_star"] = number(r.u_star);

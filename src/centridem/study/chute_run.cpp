@@ -52,6 +52,15 @@ double top_velocity(const System& s, double y_base, double h, double d) {
   return n ? sum / n : 0.0;
 }
 
+// Standard error of the mean of block averages; NaN with fewer than two blocks.
+double standard_error(const std::vector<double>& v) {
+  if (v.size() < 2) return std::nan("");
+  double mean = 0, var = 0;
+  for (double x : v) mean += x / static_cast<double>(v.size());
+  for (double x : v) var += (x - mean) * (x - mean) / static_cast<double>(v.size() - 1);
+  return std::sqrt(var / static_cast<double>(v.size()));
+}
+
 }  // namespace
 
 theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
@@ -285,14 +294,24 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   Vec3 force_sum{};
   double contacts_sum = 0;
   const double t_measure0 = s.time;
+  // Error bars from block averages: the measurement cut into consecutive blocks, each with
+  // its own profiles and basal force.
+  std::vector<measure::ProfileAccumulator> block_profiles(error_blocks, measure::ProfileAccumulator(grid_of(c, s)));
+  std::vector<Vec3> block_force(error_blocks);
+  std::vector<long long> block_steps(error_blocks, 0);
   for (long long k = 1; k <= measure_steps; ++k) {
     if (k % sample_steps == 0 && opt.stop_requested && opt.stop_requested())
       throw Interrupted("interrupted during the measurement; the checkpoint at its start is kept");
     engine.step();
     maybe_snapshot();
     force_sum += engine.base_force();
+    const auto block = static_cast<std::size_t>((k - 1) * error_blocks / measure_steps);
+    block_force[block] += engine.base_force();
+    ++block_steps[block];
     if (k % snapshot_every == 0) {
-      acc.add_snapshot(view_of(s.particles), contact_records(engine));
+      const auto contacts = contact_records(engine);
+      acc.add_snapshot(view_of(s.particles), contacts);
+      block_profiles[block].add_snapshot(view_of(s.particles), contacts);
       contacts_sum += static_cast<double>(engine.contact_count());
     }
     if (k % sample_steps == 0) {
@@ -313,6 +332,26 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   r.mu_eff = r.basal_force.x / std::abs(r.basal_force.y);
   r.surface_velocity = measure::surface_velocity(r.profiles, r.flow.h, d);
   r.mean_velocity = measure::depth_averaged_velocity(r.profiles, r.flow.h);
+  {
+    std::vector<double> mu, fb, phi, us, hs;
+    for (int b = 0; b < error_blocks; ++b) {
+      if (block_steps[b] == 0 || block_profiles[b].snapshots() == 0) continue;
+      const Vec3 f = block_force[b] / static_cast<double>(block_steps[b]);
+      mu.push_back(f.x / std::abs(f.y));
+      fb.push_back(norm(f) / weight);
+      const auto prof = block_profiles[b].result();
+      const auto fh = measure::flow_height(prof);
+      phi.push_back(fh.phi_star);
+      hs.push_back(fh.h);
+      us.push_back(measure::surface_velocity(prof, fh.h, d));
+    }
+    r.error_blocks = static_cast<int>(mu.size());
+    r.mu_eff_error = standard_error(mu);
+    r.basal_force_ratio_error = standard_error(fb);
+    r.phi_star_error = standard_error(phi);
+    r.flow_height_error = standard_error(hs);
+    r.surface_velocity_error = standard_error(us);
+  }
 
   const auto fp = flow_params(r, c);
   r.u_star = theory::u_star(fp);

@@ -46,6 +46,10 @@ struct ChuteResult {
   measure::Profiles profiles;
   measure::FlowHeight flow{};
   double surface_velocity = 0, mean_velocity = 0, u_star = 0, froude = 0;
+  // Standard errors from error_blocks consecutive blocks of the measurement.
+  int error_blocks = 0;
+  double mu_eff_error = 0, basal_force_ratio_error = 0, phi_star_error = 0, flow_height_error = 0;
+  double surface_velocity_error = 0;
   theory::FitResult bagnold_fit;
   std::vector<theory::FitResult> coriolis_fits;  // local, article, column (rotating with Coriolis)
   theory::FitResult headline_fit;
@@ -55,6 +59,9 @@ struct ChuteResult {
   double dt = 0;
   std::vector<TimeseriesRow> timeseries;
 };
+
+// Blocks of the measurement whose spread gives the error bars.
+inline constexpr int error_blocks = 10;
 
 struct RunOptions {
   std::filesystem::path packing_cache;  // save the settled packing here; "" = don't
