@@ -20,6 +20,8 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# MPI only spreads sweeps over ranks (docs/sweep.md); without it sweeps run on one machine.
+find_package(MPI COMPONENTS CXX)
 
 # The build's version and git commit, regenerated at every build so the commit is never stale.
 add_custom_target(centridem_version
@@ -37,6 +39,10 @@ if(CENTRIDEM_NATIVE)
   target_compile_options(centridem_lib PUBLIC -march=native)
 endif()
 target_link_libraries(centridem_lib PUBLIC fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP OpenMP::OpenMP_CXX)
+if(MPI_CXX_FOUND)
+  target_link_libraries(centridem_lib PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(centridem_lib PUBLIC CENTRIDEM_HAVE_MPI=1)
+endif()
 
 file(GLOB CENTRIDEM_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(centridem ${CENTRIDEM_APP_SOURCES})

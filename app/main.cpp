@@ -7,6 +7,7 @@
 #include "centridem/io/case.hpp"
 #include "centridem/version.hpp"
 #include "cmd_design.hpp"
+#include "cmd_sweep.hpp"
 #include "command.hpp"
 
 using namespace centridem;
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
       app::add_validate_command(cli),
       app::add_keys_command(cli),
       app::add_design_command(cli),
+      app::add_sweep_commands(cli),
   };
   CLI11_PARSE(cli, argc, argv);
   try {

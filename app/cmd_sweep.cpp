@@ -1,0 +1,302 @@
+// `centridem sweep SWEEP.toml --out DIR`, `collect DIR`, `report DIR` (docs/sweep.md).
+#include "cmd_sweep.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "centridem/io/case.hpp"
+#include "centridem/io/outputs.hpp"
+#include "centridem/study/chute_run.hpp"
+#include "centridem/sweep/collect.hpp"
+#include "centridem/sweep/report.hpp"
+#include "centridem/sweep/runner.hpp"
+#include "centridem/sweep/sweep.hpp"
+#include "centridem/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace centridem::app {
+
+namespace {
+
+struct SweepOptions {
+  fs::path sweep_file, out;
+  int jobs = 0, threads = 0, rank0_jobs = -1;
+  bool force = false, no_plots = false, dry_run = false;
+};
+
+int cores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
+
+void print_flush(const std::string& s) {
+  fmt::print("{}", s);
+  std::fflush(stdout);
+}
+
+int collect_and_plot(const fs::path& dir, bool plots) {
+  const auto c = sweep::collect(dir);
+  print_flush(fmt::format("collect: {} cases ({} finished, {} failed, {} not run) -> {}\n{}", c.cases, c.ok, c.failed,
+                          c.missing, (dir / "results.csv").string(), c.text));
+  if (plots) run_plot_script("plot_study.py", dir.string());
+  return 0;
+}
+
+// A sweep's folder: empty, absent, or an earlier run of a sweep (which it resumes).
+void prepare_sweep_folder(const fs::path& dir, bool force) {
+  if (fs::exists(dir) && !fs::is_directory(dir)) throw io::CaseError(dir.string() + " exists and is not a folder");
+  if (fs::exists(dir) && !fs::is_empty(dir) && !fs::exists(dir / "sweep.json") && !force)
+    throw io::CaseError(dir.string() + " is not empty and holds no sweep (no sweep.json); pass --force to use it anyway");
+  fs::create_directories(dir);
+}
+
+void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
+  std::string text;
+  if (!s.set.empty()) {
+    text += "every case:";
+    for (const auto& [k, v] : s.set) text += fmt::format(" {}={}", k, v);
+    text += "\n";
+  }
+  for (const auto& c : s.cases) {
+    text += fmt::format("  {:<36} {:<15}", c.name, c.origin);
+    for (const auto& [k, v] : c.params) text += fmt::format(" {}={}", k, v);
+    text += "\n";
+  }
+  for (const auto& [name, why] : plan.rerun) text += fmt::format("rerun {}: {}\n", name, why);
+  text += fmt::format("{} cases: {} finished (kept), {} to run; {} tasks in all (packings included)\n", s.cases.size(),
+                      plan.finished.size(), s.cases.size() - plan.finished.size(), plan.tasks.size());
+  print_flush(text);
+}
+
+// One sweep at a time in a folder (a second one would run the same cases twice).
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) : fd_(::open((dir / ".sweep.lock").c_str(), O_RDWR | O_CREAT, 0644)) {
+    if (fd_ >= 0 && ::flock(fd_, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
+      ::close(fd_);
+      throw io::CaseError(dir.string() + ": another sweep is running in this folder");
+    }
+  }
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_;
+};
+
+struct Prepared {
+  sweep::Plan plan;
+  std::unique_ptr<FolderLock> lock;
+};
+
+// Everything but the running: checks, plan, manifest. Throws CaseError on a bad sweep.
+Prepared prepare(const sweep::Sweep& s, const SweepOptions& o, int threads, const nlohmann::json& run_info) {
+  Prepared p;
+  if (!o.dry_run) {
+    prepare_sweep_folder(o.out, o.force);
+    p.lock = std::make_unique<FolderLock>(o.out);
+  }
+  p.plan = sweep::plan_sweep(s, fs::absolute(o.out), {threads, o.force});
+  if (!o.dry_run) sweep::write_manifest(s, p.plan, fs::absolute(o.out), run_info);
+  return p;
+}
+
+int finish(const sweep::Sweep& s, const sweep::Plan& plan, const std::vector<sweep::TaskResult>& results,
+           const SweepOptions& o) {
+  std::vector<sweep::Failure> failures;
+  std::size_t ran = 0, not_run = 0;
+  for (std::size_t i = 0; i < plan.tasks.size(); ++i) {
+    const auto& t = plan.tasks[i];
+    const bool is_case = t.kind == sweep::Task::Kind::case_run;
+    ran += is_case && results[i].ok;
+    if (results[i].ok) continue;
+    if (results[i].error == "interrupted") not_run += is_case;  // not a failure: the next run resumes it
+    else failures.push_back({t.name, is_case ? "case" : "packing", results[i].error, t.log.string()});
+  }
+  sweep::write_failures(o.out, failures);
+  std::string text = fmt::format("\nsweep: {} cases: {} finished earlier, {} ran now, {} failed", s.cases.size(),
+                                 plan.finished.size(), ran,
+                                 std::count_if(failures.begin(), failures.end(), [](const auto& f) { return f.kind == "case"; }));
+  text += not_run ? fmt::format(", {} not run (interrupted: rerun the same command to resume)\n", not_run) : "\n";
+  for (const auto& f : failures) text += fmt::format("  FAILED {} {}: {}\n    log: {}\n", f.kind, f.name, f.error, f.log);
+  if (!failures.empty()) text += fmt::format("  (also in {}; rerun the same command to retry them)\n", (o.out / "failures.json").string());
+  print_flush(text);
+  collect_and_plot(o.out, !o.no_plots);
+  if (sweep::interrupted()) return 130;
+  return failures.empty() ? 0 : 1;
+}
+
+sweep::Events printer(const sweep::Plan& plan, bool mpi) {
+  auto started = std::make_shared<std::size_t>(0);
+  auto done = std::make_shared<std::size_t>(0);
+  const std::size_t n = plan.tasks.size();
+  sweep::Events e;
+  e.started = [&plan, started, n, mpi](std::size_t t, int rank) {
+    ++*started;
+    print_flush(fmt::format("[{:>3}/{}] start  {}{}\n", *started, n, plan.tasks[t].name, mpi ? fmt::format(" (rank {})", rank) : ""));
+  };
+  e.finished = [&plan, done, n](std::size_t t, const sweep::TaskResult& r) {
+    ++*done;
+    if (r.ok)
+      print_flush(fmt::format("[{:>3}/{}] done   {} in {:.1f} s\n", *done, n, plan.tasks[t].name, r.seconds));
+    else
+      print_flush(fmt::format("[{:>3}/{}] FAILED {}: {}\n", *done, n, plan.tasks[t].name, r.error));
+  };
+  return e;
+}
+
+int cmd_sweep(SweepOptions o) {
+  const fs::path exe = fs::read_symlink("/proc/self/exe");
+  if (sweep::launched_by_mpi()) {
+    const sweep::MpiWorld w = sweep::mpi_init();
+    struct Finalize {
+      ~Finalize() { sweep::mpi_finalize(); }
+    } finalize;
+    const int jobs = o.jobs > 0 ? o.jobs : 1;
+    const int threads = o.threads > 0 ? o.threads : std::max(1, cores() / (w.local_size * jobs));
+    if (w.rank != 0) return sweep::mpi_work(exe, jobs);
+    sweep::Sweep s;
+    Prepared prepared;
+    try {
+      s = sweep::load_sweep(o.sweep_file);
+      prepared = prepare(s, o, threads, {{"mpi_ranks", w.size}, {"jobs_per_rank", jobs}, {"threads", threads}});
+    } catch (...) {
+      sweep::mpi_release_workers(2);
+      throw;
+    }
+    const sweep::Plan& plan = prepared.plan;
+    print_flush(fmt::format("centridem {}: sweep {} -> {} under MPI: {} ranks x {} job{} x {} thread{}\n", version,
+                            o.sweep_file.string(), o.out.string(), w.size, jobs, jobs == 1 ? "" : "s", threads,
+                            threads == 1 ? "" : "s"));
+    print_plan(s, plan);
+    if (o.dry_run) {
+      sweep::mpi_release_workers(-1);
+      return 0;
+    }
+    sweep::mpi_release_workers(0);
+    std::vector<sweep::TaskResult> results;
+    try {
+      const auto events = printer(plan, true);
+      results = sweep::mpi_coordinate(plan, exe, o.rank0_jobs >= 0 ? o.rank0_jobs : jobs, events);
+    } catch (...) {
+      sweep::mpi_stop_workers(1);
+      throw;
+    }
+    const bool stopped = sweep::interrupted();
+    sweep::mpi_stop_workers(stopped ? 130 : 0);
+    return finish(s, plan, results, o);
+  }
+  int jobs = o.jobs, threads = o.threads;
+  if (jobs <= 0 && threads <= 0) threads = 1;
+  if (jobs <= 0) jobs = std::max(1, cores() / threads);
+  if (threads <= 0) threads = std::max(1, cores() / jobs);
+  const sweep::Sweep s = sweep::load_sweep(o.sweep_file);
+  const Prepared prepared = prepare(s, o, threads, {{"mpi_ranks", 0}, {"jobs", jobs}, {"threads", threads}});
+  const sweep::Plan& plan = prepared.plan;
+  print_flush(fmt::format("centridem {}: sweep {} -> {}: {} job{} x {} thread{}\n", version, o.sweep_file.string(),
+                          o.out.string(), jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s"));
+  print_plan(s, plan);
+  if (o.dry_run) return 0;
+  const auto events = printer(plan, false);
+  const auto results = sweep::run_local(plan, exe, jobs, events);
+  return finish(s, plan, results, o);
+}
+
+// The settled packing of a case: run_chute itself (so it stays the packing.bin `run` would
+// write), stopped at its first poll once the field is on; the packing is saved before that.
+int cmd_sweep_packing(const fs::path& case_file, const std::vector<std::string>& sets, const fs::path& out) {
+  io::Case c = io::load_case(case_file, sets);
+  const std::string case_toml = io::case_to_toml(c);
+  c.run.steady = "fixed";  // enter the flow loop, whose first poll comes after one step
+  c.run.steady_time = 1.0;
+  c.output.timeseries_interval = 1e-9;
+  c.output.vtu_interval = 0;
+  study::RunOptions opt;
+  opt.packing_cache = out;
+  double settle_time = 0, kinetic_energy = 0;
+  opt.progress = [&](const study::Progress& p) {
+    if (p.phase != "compaction") return;
+    settle_time = p.time;
+    kinetic_energy = p.kinetic_energy;
+  };
+  opt.stop_requested = [] { return true; };
+  fs::create_directories(out.parent_path());
+  fs::remove(out);
+  try {
+    study::run_chute(c, opt);
+  } catch (const study::Interrupted&) {
+  }
+  if (!sweep::packing_file_ok(out)) throw std::runtime_error("no complete packing written to " + out.string());
+  const bool settled = settle_time < c.run.settle_max_time;
+  const nlohmann::json info{{"settle_time", settle_time},
+                            {"settled", settled},
+                            {"kinetic_energy", kinetic_energy},
+                            {"centridem_version", version},
+                            {"git_commit", git_commit},
+                            {"case_toml", case_toml}};
+  io::write_file_atomic(fs::path(out.string() + ".json"), info.dump(2) + "\n");
+  fmt::print("packing {}: compaction {} after {:.4f} s\n", out.string(),
+             settled ? "converged" : "NOT converged (run.settle_max_time reached)", settle_time);
+  return 0;
+}
+
+}  // namespace
+
+Action add_sweep_commands(CLI::App& cli) {
+  auto o = std::make_shared<SweepOptions>();
+  auto* sw = cli.add_subcommand("sweep", "run a parametric sweep of chute cases (docs/sweep.md)");
+  sw->add_option("sweep", o->sweep_file, "sweep file (TOML)")->required()->check(CLI::ExistingFile);
+  sw->add_option("--out", o->out, "sweep folder: one sub-folder per case; an earlier sweep there is resumed")->required();
+  sw->add_option("--jobs", o->jobs, "cases at a time (per MPI rank under mpirun; default: cores / threads, 1 per rank)");
+  sw->add_option("--threads", o->threads, "OpenMP threads per case (default: cores / jobs)");
+  sw->add_option("--rank0-jobs", o->rank0_jobs, "under mpirun: cases rank 0 runs itself besides handing them out (default: --jobs; 0 = coordinate only)");
+  sw->add_flag("--force", o->force, "rerun finished cases and rebuild the packings; use a non-empty folder that holds no sweep");
+  sw->add_flag("--no-plots", o->no_plots, "skip the figures at the end (results.csv and exponents.json are still written)");
+  sw->add_flag("--dry-run", o->dry_run, "check the sweep, list its cases and what would run, and stop");
+
+  auto col_dir = std::make_shared<fs::path>();
+  auto col_no_plots = std::make_shared<bool>(false);
+  auto* col = cli.add_subcommand("collect", "aggregate a sweep folder: results.csv, exponents.json, the study's figures");
+  col->add_option("dir", *col_dir, "sweep folder")->required()->check(CLI::ExistingDirectory);
+  col->add_flag("--no-plots", *col_no_plots, "skip the figures");
+
+  auto rep_dir = std::make_shared<fs::path>();
+  auto rep_no_collect = std::make_shared<bool>(false);
+  auto* rep = cli.add_subcommand("report", "one self-contained HTML page of a sweep folder (DIR/report.html)");
+  rep->add_option("dir", *rep_dir, "sweep folder")->required()->check(CLI::ExistingDirectory);
+  rep->add_flag("--no-collect", *rep_no_collect, "use the results.csv and figures already in DIR");
+
+  struct PackingOptions {
+    fs::path case_file, out;
+    std::vector<std::string> sets;
+  };
+  auto p = std::make_shared<PackingOptions>();
+  auto* pk = cli.add_subcommand("sweep-packing", "build and save a case's settled packing (used by sweep)");
+  pk->group("");  // internal: not listed in --help
+  pk->add_option("case", p->case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  pk->add_option("--set", p->sets, "override a key (repeatable)");
+  pk->add_option("--out", p->out, "packing file to write")->required();
+
+  return [=]() -> int {
+    if (*sw) return cmd_sweep(*o);
+    if (*col) return collect_and_plot(*col_dir, !*col_no_plots);
+    if (*rep) {
+      if (!*rep_no_collect) collect_and_plot(*rep_dir, true);
+      fmt::print("report: {}\n", sweep::write_report(*rep_dir).string());
+      return 0;
+    }
+    if (*pk) return cmd_sweep_packing(p->case_file, p->sets, p->out);
+    return -1;
+  };
+}
+
+}  // namespace centridem::app

@@ -1,0 +1,51 @@
+#pragma once
+// A sweep folder's aggregate files (docs/sweep.md): sweep.json (the expanded sweep),
+// failures.json, results.csv (one row per case) and exponents.json (power laws in N).
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "centridem/sweep/runner.hpp"
+#include "centridem/sweep/sweep.hpp"
+
+namespace centridem::sweep {
+
+// DIR/sweep.json, and copies of the sweep file and its base case (sweep.toml, base.toml).
+void write_manifest(const Sweep&, const Plan&, const std::filesystem::path& dir, const nlohmann::json& run_info);
+
+struct Failure {
+  std::string name;  // case folder or packing
+  std::string kind;  // "case" or "packing"
+  std::string error;
+  std::string log;
+};
+// DIR/failures.json: the failures of the last sweep run ([] when none).
+void write_failures(const std::filesystem::path& dir, const std::vector<Failure>&);
+
+// y = prefactor * N^exponent, by least squares on (ln N, ln y).
+struct PowerLaw {
+  double exponent = 0, prefactor = 0;
+  std::optional<double> error;              // standard error from the scatter (3 points or more)
+  std::optional<double> error_from_points;  // from the points' own uncertainties, when given
+  std::size_t n = 0;
+};
+// Points with N <= 0 or y <= 0 (or not finite) are left out; nullopt below 2 distinct N.
+std::optional<PowerLaw> fit_power_law(const std::vector<double>& N, const std::vector<double>& y,
+                                      const std::vector<double>& y_error = {});
+
+struct CollectSummary {
+  std::size_t cases = 0, ok = 0, failed = 0, missing = 0;
+  nlohmann::json exponents;
+  std::string text;  // the exponents, as printed
+};
+// Writes DIR/results.csv and DIR/exponents.json from the case folders (those of sweep.json,
+// or every sub-folder with a summary.json when there is none). No plots: tools/plot_study.py.
+CollectSummary collect(const std::filesystem::path& dir);
+
+// Splits one CSV line (RFC 4180 quoting), for readers of results.csv.
+std::vector<std::string> split_csv_line(const std::string& line);
+
+}  // namespace centridem::sweep

@@ -1,0 +1,514 @@
+// Sweeps: expansion and validation, resume rules, aggregation, and tiny end-to-end sweeps
+// (local pool, and under mpirun the same results).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "centridem/io/case.hpp"
+#include "centridem/sweep/collect.hpp"
+#include "centridem/sweep/report.hpp"
+#include "centridem/sweep/runner.hpp"
+#include "centridem/sweep/sweep.hpp"
+
+namespace fs = std::filesystem;
+using namespace centridem;
+
+namespace {
+
+const fs::path source_dir = CENTRIDEM_SOURCE_DIR;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
+}
+
+void write_text(const fs::path& p, const std::string& s) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << s;
+}
+
+// A fresh folder per test (ctest may run tests side by side).
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("centridem-test-" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+const sweep::SweepCase* find_case(const sweep::Sweep& s, const std::string& name) {
+  for (const auto& c : s.cases)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+std::string sweep_error(const std::string& text, const fs::path& file) {
+  try {
+    sweep::parse_sweep(text, file);
+  } catch (const sweep::SweepError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The tiny chute of tests/test_chute.cpp (about a second a case), compaction shortened.
+const char* tiny_set = R"([sweep.set]
+"domain.flowing_particles" = 150
+"domain.length_x_d" = 5
+"domain.length_z_d" = 3
+"domain.top_wall_d" = 60
+"run.settle_tolerance" = 1e-3
+"run.steady_time" = 0.004
+"run.measure_time" = 0.002
+"run.measure_snapshots" = 4
+"output.vtu_interval" = 0.0
+"output.plots" = false
+)";
+
+int run_command(const std::string& cmd, const fs::path& log) {
+  const int status = std::system((cmd + " > '" + log.string() + "' 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// results.csv as rows of column -> cell.
+std::vector<std::map<std::string, std::string>> read_results(const fs::path& file) {
+  std::istringstream in(read_text(file));
+  std::string line;
+  std::getline(in, line);
+  const auto head = sweep::split_csv_line(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const auto cells = sweep::split_csv_line(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t k = 0; k < head.size() && k < cells.size(); ++k) row[head[k]] = cells[k];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+nlohmann::json fake_summary(const io::Case& c, double I, double u) {
+  return {{"scenario", std::string(scenario_name(c.field.scenario))}, {"N", c.field.N},
+          {"log_R_over_H0", c.field.log_R_over_H0}, {"slope_deg", 24.0}, {"I_fit", I}, {"I_fit_error", 0.01 * I},
+          {"I_fit_model", "bagnold"}, {"surface_velocity", u}, {"u_star", 1.0}, {"flow_height_d", 10.0},
+          {"R_over_h", 100.0 * c.field.log_R_over_H0}, {"basal_force_ratio", 1.0}, {"mu_eff", 0.44},
+          {"phi_star", 0.58}, {"steady", true}, {"basal_force", {1.0, -2.0, 0.0}},
+          {"fits", {{{"model", "bagnold"}, {"I", I}, {"I_error", 0.01 * I}, {"r2", 0.99}}}},
+          {"case_toml", io::case_to_toml(c)}};
+}
+
+}  // namespace
+
+TEST(SweepExpansion, PaperSweepIsTheStudysMatrix) {
+  const auto s = sweep::load_sweep(source_dir / "examples/paper/sweep.toml");
+  ASSERT_EQ(s.cases.size(), 66u);  // 6 N x 5 log R x 2 rotating + 6 Ng
+  std::map<std::string, int> per_scenario;
+  std::set<std::string> names;
+  for (const auto& c : s.cases) {
+    ++per_scenario[std::string(scenario_name(c.c.field.scenario))];
+    names.insert(c.name);
+    EXPECT_EQ(sweep::filesystem_safe(c.name), c.name);
+  }
+  EXPECT_EQ(names.size(), 66u);
+  EXPECT_EQ(per_scenario["centrifugal"], 30);
+  EXPECT_EQ(per_scenario["centrifugal+coriolis"], 30);
+  EXPECT_EQ(per_scenario["Ng"], 6);
+  const auto* c = find_case(s, "centrifugal+coriolis_N10_L3");
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->c.field.scenario, Scenario::centrifugal_coriolis);
+  EXPECT_EQ(c->c.field.N, 10);
+  EXPECT_EQ(c->c.field.log_R_over_H0, 3);
+  const auto* ng = find_case(s, "ng_N50");
+  ASSERT_NE(ng, nullptr);
+  EXPECT_EQ(ng->c.field.scenario, Scenario::ng);
+  EXPECT_EQ(ng->c.field.N, 50);
+  EXPECT_EQ(ng->c.domain.flowing_particles, 7956);  // the study's sample, from the base case
+  EXPECT_EQ(s.cases.front().name, "centrifugal_N1_L3");
+  EXPECT_EQ(s.cases[1].name, "centrifugal_N1_L4");  // log R varies fastest
+
+  const auto q = sweep::load_sweep(source_dir / "examples/paper/sweep-quick.toml");
+  EXPECT_EQ(q.cases.size(), 21u);
+  for (const auto& k : q.cases) {
+    EXPECT_EQ(k.c.domain.flowing_particles, 1000);
+    EXPECT_EQ(k.c.output.vtu_interval, 0.0);
+  }
+  // Every case of a sweep that varies only the field shares one packing.
+  for (const auto* sw : {&s, &q})
+    for (const auto& k : sw->cases) EXPECT_EQ(sweep::packing_id(k.c), sweep::packing_id(sw->cases.front().c));
+}
+
+TEST(SweepExpansion, SetCrossAndExplicitCases) {
+  const fs::path dir = scratch("sweep-expansion");
+  write_text(dir / "base.toml", "[field]\nN = 3\n[run]\nseed = 7\n");
+  const std::string text = R"(
+[sweep]
+base = "base.toml"
+[sweep.set]
+run.measure_time = 0.1          # a nested table works as well as a quoted dotted key
+"field.slope_deg" = 30
+[[sweep.cross]]
+"field.N" = [2.5, 40]
+"field.slope_deg" = [20, 28]    # a block value wins over [sweep.set]
+[[sweep.cross]]
+"field.scenario" = "Ng"
+"field.g_extra" = [[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]
+[[sweep.case]]
+name = "special"
+field = { N = 7, scenario = "centrifugal" }
+[[sweep.case]]
+"run.seed" = 9
+)";
+  const auto s = sweep::parse_sweep(text, dir / "sweep.toml");
+  std::vector<std::string> names;
+  for (const auto& c : s.cases) names.push_back(c.name);
+  const std::vector<std::string> expected{"N2.5_zeta20", "N2.5_zeta28", "N40_zeta20", "N40_zeta28",
+                                          "ng_g_extra=0,0,1", "ng_g_extra=0,0,2", "special", "seed9"};
+  EXPECT_EQ(names, expected);
+  const auto* a = find_case(s, "N2.5_zeta28");
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->c.field.N, 2.5);
+  EXPECT_EQ(a->c.field.slope_deg, 28);
+  EXPECT_EQ(a->c.run.measure_time, 0.1);
+  EXPECT_EQ(a->c.run.seed, 7);  // from the base
+  EXPECT_EQ(a->origin, "cross block 1");
+  EXPECT_EQ(a->overrides.front(), "field.slope_deg=30");  // [sweep.set] first, the block after
+  EXPECT_EQ(a->overrides.back(), "field.slope_deg=28");
+  const auto* g = find_case(s, "ng_g_extra=0,0,2");
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->c.field.g_extra[2], 2.0);
+  EXPECT_EQ(g->c.field.N, 3);
+  EXPECT_EQ(g->c.field.slope_deg, 30);
+  const auto* sp = find_case(s, "special");
+  ASSERT_NE(sp, nullptr);
+  EXPECT_EQ(sp->c.field.scenario, Scenario::centrifugal);
+  EXPECT_EQ(sp->c.field.N, 7);
+  EXPECT_EQ(find_case(s, "seed9")->c.run.seed, 9);
+  // The packing follows the seed and the slope, not the field.
+  EXPECT_EQ(sweep::packing_id(find_case(s, "N2.5_zeta20")->c), sweep::packing_id(find_case(s, "N40_zeta20")->c));
+  EXPECT_NE(sweep::packing_id(find_case(s, "N2.5_zeta20")->c), sweep::packing_id(a->c));
+  EXPECT_NE(sweep::packing_id(find_case(s, "seed9")->c), sweep::packing_id(find_case(s, "ng_g_extra=0,0,1")->c));
+  EXPECT_EQ(sweep::case_name({{"field.scenario", "'centrifugal+coriolis'"}, {"field.N", "10"}, {"field.log_R_over_H0", "3.0"}}),
+            "centrifugal+coriolis_N10_L3");
+  EXPECT_EQ(sweep::filesystem_safe("a/b c*"), "a-b-c-");
+  fs::remove_all(dir);
+}
+
+TEST(SweepExpansion, ErrorsNameTheSweepFileAndTheCase) {
+  const fs::path dir = scratch("sweep-errors");
+  write_text(dir / "base.toml", "[field]\nN = 3\n");
+  const fs::path file = dir / "my-sweep.toml";
+  const std::string head = "[sweep]\nbase = \"base.toml\"\n";
+
+  const std::string bad_value = sweep_error(head + "[sweep.cross]\n\"field.N\" = [-1, 5]\n", file);
+  EXPECT_NE(bad_value.find("my-sweep.toml"), std::string::npos) << bad_value;
+  EXPECT_NE(bad_value.find("case N-1"), std::string::npos) << bad_value;
+  EXPECT_NE(bad_value.find("field.N"), std::string::npos) << bad_value;
+  EXPECT_EQ(bad_value.find("case N5"), std::string::npos) << bad_value;  // the good case is not blamed
+
+  EXPECT_NE(sweep_error(head + "[sweep.cross]\n\"field.n\" = [1]\n", file).find("did you mean field.N"), std::string::npos);
+  EXPECT_NE(sweep_error(head + "[sweep.crosss]\n\"field.N\" = [1]\n", file).find("did you mean sweep.cross"), std::string::npos);
+  EXPECT_NE(sweep_error(head + "[sweep.cross]\n\"field.N\" = []\n", file).find("empty list"), std::string::npos);
+  EXPECT_NE(sweep_error(head + "[[sweep.case]]\n\"field.N\" = 1\n[[sweep.case]]\n\"field.N\" = 1\n", file).find("same folder name"),
+            std::string::npos);
+  EXPECT_NE(sweep_error(head + "[[sweep.case]]\nname = \"a b\"\n", file).find("name:"), std::string::npos);
+  EXPECT_NE(sweep_error("[sweep]\nbase = \"nowhere.toml\"\n[sweep.cross]\n\"field.N\" = [1]\n", file).find("does not exist"),
+            std::string::npos);
+  EXPECT_NE(sweep_error(head + "[field]\nN = 1\n", file).find("unknown table"), std::string::npos);
+  EXPECT_NE(sweep_error(head, file).find("no cases"), std::string::npos);
+  EXPECT_NE(sweep_error("[sweep\n", file).find("TOML syntax error"), std::string::npos);
+  // Every problem at once, not only the first.
+  const std::string two = sweep_error(head + "[sweep.cross]\n\"field.N\" = [-1, -2]\n", file);
+  EXPECT_NE(two.find("2 problems"), std::string::npos) << two;
+  // A sweep error is a case error: the CLI exits with status 2 before running anything.
+  EXPECT_THROW(sweep::parse_sweep(head + "[sweep.cross]\n\"field.N\" = [-1]\n", file), io::CaseError);
+  fs::remove_all(dir);
+}
+
+TEST(SweepPlan, FinishedCasesAreKeptBrokenAndStaleOnesRerun) {
+  const fs::path dir = scratch("sweep-plan");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n[sweep.cross]\n\"field.N\" = [5, 10, 20, 50]\n");
+  const auto s = sweep::load_sweep(dir / "sweep.toml");
+  const fs::path out = dir / "out";
+  auto plan = sweep::plan_sweep(s, out, {1, false});
+  ASSERT_EQ(plan.tasks.size(), 5u);  // one shared packing, then the four cases
+  EXPECT_EQ(plan.tasks[0].kind, sweep::Task::Kind::packing);
+  for (std::size_t k = 1; k < 5; ++k) EXPECT_EQ(plan.tasks[k].depends_on, 0);
+
+  write_text(out / "N5/summary.json", fake_summary(s.cases[0].c, 0.1, 1.0).dump());
+  write_text(out / "N10/summary.json", fake_summary(s.cases[1].c, 0.1, 1.0).dump().substr(0, 50));  // interrupted write
+  write_text(out / "N20/summary.json", fake_summary(s.cases[0].c, 0.1, 1.0).dump());                // another case's
+  plan = sweep::plan_sweep(s, out, {4, false});  // other thread counts do not make a case stale
+  EXPECT_EQ(plan.finished, std::vector<std::string>{"N5"});
+  ASSERT_EQ(plan.rerun.size(), 2u);
+  EXPECT_EQ(plan.rerun[0].first, "N10");
+  EXPECT_NE(plan.rerun[0].second.find("does not parse"), std::string::npos);
+  EXPECT_EQ(plan.rerun[1].first, "N20");
+  EXPECT_NE(plan.rerun[1].second.find("another case"), std::string::npos);
+  EXPECT_EQ(plan.tasks.size(), 4u);  // the packing and N10, N20, N50
+
+  // An interrupted run of the same case (a checkpoint, its case.toml) resumes; another case's does not.
+  write_text(out / "N50/checkpoint.bin", "a checkpoint");
+  write_text(out / "N50/case.toml", "# centridem\n" + io::case_to_toml(s.cases[3].c));
+  write_text(out / "N20/checkpoint.bin", "a checkpoint");
+  write_text(out / "N20/case.toml", io::case_to_toml(s.cases[0].c));
+  plan = sweep::plan_sweep(s, out, {1, false});
+  ASSERT_EQ(plan.tasks.size(), 4u);
+  const auto& n50 = plan.tasks[3];
+  EXPECT_EQ(n50.name, "N50");
+  EXPECT_EQ(n50.args, (std::vector<std::string>{"run", "--resume", (out / "N50").string()}));
+  ASSERT_FALSE(n50.fallback_args.empty());  // from the start if the checkpoint is refused
+  EXPECT_EQ(n50.fallback_args.front(), "run");
+  EXPECT_EQ(plan.tasks[2].name, "N20");
+  EXPECT_EQ(plan.tasks[2].args[1], s.base.string());
+  EXPECT_TRUE(plan.tasks[2].fallback_args.empty());
+  EXPECT_EQ(plan.rerun.back(), (std::pair<std::string, std::string>{"N50", "interrupted: resumes from its checkpoint"}));
+  const auto round_trip = sweep::task_from_json(sweep::to_json(n50));  // as sent to MPI ranks
+  EXPECT_EQ(round_trip.args, n50.args);
+  EXPECT_EQ(round_trip.fallback_args, n50.fallback_args);
+  EXPECT_EQ(round_trip.depends_on, n50.depends_on);
+  fs::remove(out / "N50/checkpoint.bin");
+
+  // A complete packing file is reused: no packing task.
+  const fs::path packing = plan.packing_of[1];
+  fs::create_directories(packing.parent_path());
+  {
+    std::ofstream f(packing, std::ios::binary);
+    const std::uint64_t n = 2;
+    f.write("CDEMPK02", 8);
+    f.write(reinterpret_cast<const char*>(&n), 8);
+    f << std::string(n * (11 * 8 + 1), '\0');
+  }
+  EXPECT_TRUE(sweep::packing_file_ok(packing));
+  plan = sweep::plan_sweep(s, out, {1, false});
+  ASSERT_EQ(plan.tasks.size(), 3u);
+  for (const auto& t : plan.tasks) {
+    EXPECT_EQ(t.kind, sweep::Task::Kind::case_run);
+    EXPECT_EQ(t.depends_on, -1);
+  }
+  fs::resize_file(packing, 100);  // truncated: rebuilt
+  EXPECT_FALSE(sweep::packing_file_ok(packing));
+  EXPECT_EQ(sweep::plan_sweep(s, out, {1, false}).tasks.size(), 4u);
+  // --force reruns everything.
+  EXPECT_EQ(sweep::plan_sweep(s, out, {1, true}).tasks.size(), 5u);
+  fs::remove_all(dir);
+}
+
+TEST(SweepCollect, PowerLawFits) {
+  const std::vector<double> N{1, 2, 5, 10, 20, 50};
+  std::vector<double> y, noisy;
+  for (double n : N) y.push_back(0.3 * std::pow(n, 1.0 / 6));
+  auto p = sweep::fit_power_law(N, y);
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->exponent, 1.0 / 6, 1e-12);
+  EXPECT_NEAR(p->prefactor, 0.3, 1e-12);
+  EXPECT_NEAR(*p->error, 0.0, 1e-10);
+  EXPECT_FALSE(p->error_from_points);  // no uncertainties given
+  for (std::size_t k = 0; k < N.size(); ++k) noisy.push_back(y[k] * (k % 2 ? 1.05 : 0.95));
+  p = sweep::fit_power_law(N, noisy, std::vector<double>(N.size(), 0.01));
+  ASSERT_TRUE(p);
+  EXPECT_GT(*p->error, 0.005);
+  EXPECT_GT(*p->error_from_points, 0.0);
+  // Two points: a slope but no scatter; one distinct N, or non-positive values: no fit.
+  p = sweep::fit_power_law({1, 4}, {1, 2});
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->exponent, 0.5, 1e-12);
+  EXPECT_FALSE(p->error);
+  EXPECT_FALSE(sweep::fit_power_law({2, 2}, {1, 2}));
+  EXPECT_FALSE(sweep::fit_power_law({1, 2}, {1, -2}));
+}
+
+TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
+  const fs::path dir = scratch("sweep-collect");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n[[sweep.cross]]\n\"field.scenario\" = \"centrifugal\"\n\"field.N\" = [5, 10, 20]\n"
+                                     "\"field.log_R_over_H0\" = [3, 7]\n[[sweep.cross]]\n\"field.scenario\" = \"Ng\"\n"
+                                     "\"field.N\" = [5, 20]\n[[sweep.case]]\nname = \"lost\"\n");
+  const auto s = sweep::load_sweep(dir / "sweep.toml");
+  const fs::path out = dir / "out";
+  const auto plan = sweep::plan_sweep(s, out, {1, false});
+  sweep::write_manifest(s, plan, out, {{"jobs", 1}});
+  for (const auto& c : s.cases) {
+    if (c.name == "lost" || c.name == "centrifugal_N20_L3") continue;
+    const double N = c.c.field.N;
+    write_text(out / c.name / "summary.json", fake_summary(c.c, 0.2 * std::pow(N, 0.25), 0.01 * std::pow(N, 0.7)).dump(2));
+    write_text(out / c.name / "profiles.csv", "# test\ny,y_d,phi,ux,ux_ustar,ux_bagnold\n0,0,0.5,0,0,0\n1e-4,1,0.6,0.1,0.1,0.1\n");
+  }
+  sweep::write_failures(out, {{"lost", "case", "exploded, on purpose", "lost/run.log"}});
+  const auto c = sweep::collect(out);
+  EXPECT_EQ(c.cases, 9u);
+  EXPECT_EQ(c.ok, 7u);
+  EXPECT_EQ(c.failed, 1u);
+  EXPECT_EQ(c.missing, 1u);
+  const auto rows = read_results(out / "results.csv");
+  ASSERT_EQ(rows.size(), 9u);
+  EXPECT_EQ(rows[0].at("case"), "centrifugal_N5_L3");
+  EXPECT_EQ(rows[0].at("status"), "ok");
+  EXPECT_EQ(rows[0].at("field.N"), "5");
+  EXPECT_EQ(rows[0].at("field.scenario"), "centrifugal");
+  EXPECT_EQ(std::stod(rows[0].at("I_fit")), 0.2 * std::pow(5.0, 0.25));  // full precision
+  EXPECT_EQ(rows[0].at("basal_force_y"), "-2.0");
+  EXPECT_EQ(rows[0].at("fit_bagnold_r2"), "0.99");
+  EXPECT_EQ(rows[0].count("case_toml"), 0u);
+  const auto lost = std::find_if(rows.begin(), rows.end(), [](const auto& r) { return r.at("case") == "lost"; });
+  EXPECT_EQ(lost->at("status"), "failed");
+  EXPECT_EQ(lost->at("error"), "exploded, on purpose");
+  const auto j = nlohmann::json::parse(read_text(out / "exponents.json"));
+  int headline = 0;
+  for (const auto& f : j["fits"]) {
+    if (f["quantity"] == "I_fit") {
+      EXPECT_NEAR(f["exponent"].get<double>(), 0.25, 1e-9) << f.dump();
+    }
+    if (f["quantity"] == "surface_velocity") {
+      EXPECT_NEAR(f["exponent"].get<double>(), 0.7, 1e-9) << f.dump();
+    }
+    if (f["quantity"] == "I_fit" && f["largest_R"].get<bool>()) {
+      ++headline;
+      if (f["scenario"] == "centrifugal") {
+        EXPECT_EQ(f["log_R_over_H0"], 7.0);
+        EXPECT_EQ(f["n"], 3);
+      }
+    }
+  }
+  EXPECT_EQ(headline, 2);  // Ng, and centrifugal at log R = 7
+  EXPECT_NE(c.text.find("I ~ N^a"), std::string::npos);
+
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") == 0) {
+    const std::string cmd = "/usr/bin/python3 " + (source_dir / "tools/plot_study.py").string() + " " + out.string();
+    ASSERT_EQ(run_command(cmd, dir / "plot.log"), 0) << read_text(dir / "plot.log");
+    for (const char* f : {"fig06_profiles", "fig07_flow_height", "fig08_inertial_number", "fig09_surface_velocity",
+                          "fig10_surface_velocity_R", "fig11_basal_force", "fig12_mu_eff"})
+      EXPECT_TRUE(fs::exists(out / "figures" / (std::string(f) + ".png"))) << f;
+  }
+  const auto report = read_text(sweep::write_report(out));
+  EXPECT_NE(report.find("<html"), std::string::npos);
+  EXPECT_NE(report.find("exploded, on purpose"), std::string::npos);
+  EXPECT_NE(report.find("centrifugal_N10_L7"), std::string::npos);
+  EXPECT_NE(report.find("field.log_R_over_H0"), std::string::npos);  // the sweep file
+  if (fs::exists(out / "figures")) {
+    EXPECT_NE(report.find("data:image/png;base64,"), std::string::npos);
+  }
+  EXPECT_EQ(report.find("src=\"figures/"), std::string::npos);  // nothing outside the page
+  EXPECT_EQ(sweep::base64("Man"), "TWFu");
+  EXPECT_EQ(sweep::base64("Ma"), "TWE=");
+  EXPECT_EQ(sweep::base64("M"), "TQ==");
+  fs::remove_all(dir);
+}
+
+// A tiny sweep end to end: one shared packing, two cases, one case that fails at run time
+// (its packing file is not a packing); then a resume after one summary is damaged.
+TEST(SweepRun, ResumeSkipsFinishedCasesAndRerunsABrokenOne) {
+  const fs::path dir = scratch("sweep-resume");
+  write_text(dir / "junk.bin", "not a packing");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n" + tiny_set + "[sweep.cross]\n\"field.scenario\" = \"Ng\"\n\"field.N\" = [5, 20]\n"
+                                     "[[sweep.case]]\nname = \"broken\"\n\"run.packing\" = \"junk.bin\"\n");
+  const fs::path out = dir / "out";
+  const std::string cmd = std::string(CENTRIDEM_EXE) + " sweep " + (dir / "sweep.toml").string() + " --out " +
+                          out.string() + " --jobs 1 --threads 1 --no-plots";
+  EXPECT_EQ(run_command(cmd, dir / "first.log"), 1) << read_text(dir / "first.log");  // one case failed
+  const auto failures = nlohmann::json::parse(read_text(out / "failures.json"));
+  ASSERT_EQ(failures.size(), 1u) << failures.dump();
+  EXPECT_EQ(failures[0]["name"], "broken");
+  EXPECT_NE(failures[0]["error"].get<std::string>().find("not a centridem packing file"), std::string::npos);
+  EXPECT_NE(read_text(dir / "first.log").find("FAILED case broken"), std::string::npos);
+  auto rows = read_results(out / "results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].at("case"), "ng_N5");
+  EXPECT_EQ(rows[0].at("status"), "ok");
+  EXPECT_EQ(rows[1].at("status"), "ok");
+  EXPECT_EQ(rows[2].at("status"), "failed");
+  // The packing was built once and loaded by both cases.
+  int packings = 0;
+  for (const auto& e : fs::directory_iterator(out / "packings")) packings += e.path().extension() == ".bin";
+  EXPECT_EQ(packings, 1);
+  for (const char* c : {"ng_N5", "ng_N20"}) {
+    const auto j = nlohmann::json::parse(read_text(out / c / "summary.json"));
+    EXPECT_TRUE(j["packing_loaded"].get<bool>()) << c;
+    EXPECT_EQ(j["N"].get<double>(), c == std::string("ng_N5") ? 5.0 : 20.0);
+  }
+  EXPECT_EQ(rows[0].at("H0_d"), rows[1].at("H0_d"));
+
+  const std::string kept = read_text(out / "ng_N5/summary.json");
+  const auto kept_time = fs::last_write_time(out / "ng_N5/summary.json");
+  const std::string redone = read_text(out / "ng_N20/summary.json");
+  write_text(out / "ng_N20/summary.json", redone.substr(0, redone.size() / 2));
+  EXPECT_EQ(run_command(cmd, dir / "second.log"), 1) << read_text(dir / "second.log");
+  const std::string second = read_text(dir / "second.log");
+  EXPECT_NE(second.find("1 finished earlier, 1 ran now, 1 failed"), std::string::npos) << second;
+  EXPECT_EQ(second.find("start  packing"), std::string::npos) << second;  // reused
+  EXPECT_EQ(second.find("start  ng_N5"), std::string::npos) << second;
+  EXPECT_NE(second.find("start  ng_N20"), std::string::npos) << second;
+  EXPECT_EQ(read_text(out / "ng_N5/summary.json"), kept);
+  EXPECT_EQ(fs::last_write_time(out / "ng_N5/summary.json"), kept_time);
+  const auto again = nlohmann::json::parse(read_text(out / "ng_N20/summary.json"));  // whole again
+  const auto before = nlohmann::json::parse(redone);
+  EXPECT_EQ(again["I_fit"], before["I_fit"]);  // same packing, same case, same bits
+  EXPECT_EQ(again["surface_velocity"], before["surface_velocity"]);
+  rows = read_results(out / "results.csv");
+  EXPECT_EQ(rows[1].at("status"), "ok");
+
+  // A case without its summary but with its checkpoint (as an interrupted one) continues from
+  // the checkpoint, to the same result.
+  ASSERT_TRUE(fs::exists(out / "ng_N5/checkpoint.bin"));
+  fs::remove(out / "ng_N5/summary.json");
+  EXPECT_EQ(run_command(cmd, dir / "third.log"), 1) << read_text(dir / "third.log");
+  const std::string third = read_text(dir / "third.log");
+  EXPECT_NE(third.find("rerun ng_N5: interrupted: resumes from its checkpoint"), std::string::npos) << third;
+  EXPECT_NE(read_text(out / "ng_N5/run.log").find("resum"), std::string::npos) << read_text(out / "ng_N5/run.log");
+  auto resumed = nlohmann::json::parse(read_text(out / "ng_N5/summary.json"));
+  auto original = nlohmann::json::parse(kept);
+  for (auto* j : {&resumed, &original})
+    for (const char* k : {"wall_time", "particle_steps_per_second"}) j->erase(k);
+  EXPECT_EQ(resumed, original);
+  fs::remove_all(dir);
+}
+
+// Under mpirun the cases go to the ranks; results must match the local pool bit for bit
+// (same seed, one thread each), the cost columns aside. Rank 0 only coordinates here, so the
+// test runs one simulation at a time on shared 2-core machines; the assignment and the
+// results still travel over MPI.
+TEST(SweepMpi, SameResultsAsTheLocalPool) {
+#ifndef CENTRIDEM_HAVE_MPI
+  GTEST_SKIP() << "built without MPI";
+#endif
+  if (std::system("mpirun --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun";
+  const fs::path dir = scratch("sweep-mpi");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n" + tiny_set +
+                                     "[sweep.cross]\n\"field.scenario\" = \"centrifugal+coriolis\"\n\"field.N\" = [5, 20]\n");
+  const std::string args = " sweep " + (dir / "sweep.toml").string() + " --threads 1 --no-plots --out ";
+  ASSERT_EQ(run_command(std::string(CENTRIDEM_EXE) + args + (dir / "local").string() + " --jobs 1", dir / "local.log"), 0)
+      << read_text(dir / "local.log");
+  // Oversubscription allowed for machines with a single core.
+  const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                             "mpirun -np 2 ";
+  ASSERT_EQ(run_command(mpirun + CENTRIDEM_EXE + args + (dir / "mpi").string() + " --rank0-jobs 0", dir / "mpi.log"), 0)
+      << read_text(dir / "mpi.log");
+  const std::string log = read_text(dir / "mpi.log");
+  EXPECT_NE(log.find("under MPI: 2 ranks"), std::string::npos) << log;
+  EXPECT_NE(log.find("(rank 1)"), std::string::npos) << log;
+  const auto local = read_results(dir / "local" / "results.csv");
+  const auto mpi = read_results(dir / "mpi" / "results.csv");
+  ASSERT_EQ(local.size(), 2u);
+  ASSERT_EQ(mpi.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    EXPECT_EQ(local[r].at("status"), "ok");
+    EXPECT_EQ(local[r].size(), mpi[r].size());
+    for (const auto& [k, v] : local[r])
+      if (k != "wall_time" && k != "particle_steps_per_second") {
+        EXPECT_EQ(mpi[r].at(k), v) << local[r].at("case") << " " << k;
+      }
+  }
+  EXPECT_GT(std::stod(local[0].at("I_fit")), 0.0);
+  fs::remove_all(dir);
+}
