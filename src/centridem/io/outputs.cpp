@@ -4,12 +4,20 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include "centridem/version.hpp"
 
 namespace centridem::io {
 
 std::string build_stamp() { return fmt::format("centridem {} (commit {})", version, git_commit); }
+
+std::string read_text_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
+}
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
   const auto tmp = std::filesystem::path(path.string() + ".tmp");

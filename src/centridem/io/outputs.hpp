@@ -14,6 +14,9 @@ namespace centridem::io {
 // "centridem VERSION (commit COMMIT)", for file headers.
 std::string build_stamp();
 
+// The whole file as text ("" when it cannot be read).
+std::string read_text_file(const std::filesystem::path& path);
+
 // Writes text to path via a temporary file in the same folder and a rename.
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);
 

@@ -19,17 +19,10 @@ namespace centridem::sweep {
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
-
 std::optional<json> read_json(const fs::path& p) {
   if (!fs::exists(p)) return std::nullopt;
   try {
-    return json::parse(read_text(p));
+    return json::parse(io::read_text_file(p));
   } catch (const json::parse_error&) {
     return std::nullopt;
   }
@@ -201,7 +194,7 @@ void write_manifest(const Sweep& s, const Plan& plan, const fs::path& dir, const
          {"centridem_version", version}, {"git_commit", git_commit}, {"run", run_info}};
   io::write_file_atomic(dir / "sweep.json", j.dump(2) + "\n");
   io::write_file_atomic(dir / "sweep.toml", s.text);
-  io::write_file_atomic(dir / "base.toml", read_text(s.base));
+  io::write_file_atomic(dir / "base.toml", io::read_text_file(s.base));
 }
 
 void write_failures(const fs::path& dir, const std::vector<Failure>& failures) {

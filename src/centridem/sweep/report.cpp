@@ -25,16 +25,9 @@ namespace centridem::sweep {
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
-
 json read_json_or(const fs::path& p, json fallback) {
   try {
-    return fs::exists(p) ? json::parse(read_text(p)) : fallback;
+    return fs::exists(p) ? json::parse(io::read_text_file(p)) : fallback;
   } catch (const json::parse_error&) {
     return fallback;
   }
@@ -101,7 +94,7 @@ fs::path write_report(const fs::path& dir) {
 
   std::vector<std::vector<std::string>> table;
   if (fs::exists(dir / "results.csv")) {
-    std::istringstream in(read_text(dir / "results.csv"));
+    std::istringstream in(io::read_text_file(dir / "results.csv"));
     for (std::string line; std::getline(in, line);)
       if (!line.empty()) table.push_back(split_csv_line(line));
   }
@@ -183,7 +176,7 @@ fs::path write_report(const fs::path& dir) {
     const std::string stem = f.stem().string();
     const auto cap = captions().count(stem) ? captions().at(stem) : stem;
     h += fmt::format("<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>\n",
-                     html_escape(cap), base64(read_text(f)));
+                     html_escape(cap), base64(io::read_text_file(f)));
   }
 
   h += "<h2>Results</h2>\n";
@@ -214,15 +207,15 @@ fs::path write_report(const fs::path& dir) {
     h += "</table></div>\n";
     h += fmt::format("<p>Every column: <a download=\"results.csv\" href=\"data:text/csv;base64,{}\">results.csv</a> "
                      "(one row per case, every scalar of its summary.json; docs/outputs.md).</p>\n",
-                     base64(read_text(dir / "results.csv")));
+                     base64(io::read_text_file(dir / "results.csv")));
   } else {
     h += "<p>No results.csv.</p>\n";
   }
 
   if (fs::exists(dir / "sweep.toml"))
-    h += "<h2>The sweep</h2>\n<pre>" + html_escape(read_text(dir / "sweep.toml")) + "</pre>\n";
+    h += "<h2>The sweep</h2>\n<pre>" + html_escape(io::read_text_file(dir / "sweep.toml")) + "</pre>\n";
   if (fs::exists(dir / "base.toml"))
-    h += "<h2>The base case</h2>\n<pre>" + html_escape(read_text(dir / "base.toml")) + "</pre>\n";
+    h += "<h2>The base case</h2>\n<pre>" + html_escape(io::read_text_file(dir / "base.toml")) + "</pre>\n";
   h += "</body></html>\n";
   const fs::path out = dir / "report.html";
   io::write_file_atomic(out, h);
