@@ -120,7 +120,10 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ChuteResult& r, FlowDetector& f,
                      System& s) {
   io::BinaryReader in(file, checkpoint_magic);
-  if (in.get_string() != io::case_to_toml(c))
+  // Compared as parsed by this build, so keys added since (with their defaults) do not
+  // orphan an older checkpoint.
+  const std::string stored = in.get_string();
+  if (io::case_to_toml(io::parse_case(stored, file.string())) != io::case_to_toml(c))
     throw std::runtime_error(file.string() + " belongs to another case (its case.toml differs)");
   const auto threads = in.get<std::int32_t>();
   if (threads != omp_get_max_threads())
