@@ -112,6 +112,10 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   study::ChuteResult r;
   try {
     r = study::run_chute(c, opt);
+  } catch (const study::BlowUp& e) {
+    fmt::print(stderr, "\nerror: the run blew up: {}\nthe last good checkpoint is {}\n", e.what(),
+               (out / "checkpoint.bin").string());
+    return 1;
   } catch (const study::Interrupted& e) {
     fmt::print(stderr, "\n{}\nresume with: centridem run --resume {}\n", e.what(), out.string());
     return exit_interrupted;

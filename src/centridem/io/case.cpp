@@ -168,6 +168,9 @@ const std::vector<Key>& schema() {
     k.push_back(real("run.start_velocity_scale", "-", 1, positive,
                      "factor on the start state's velocities and spins; sqrt(N_new/N_old) for Bagnold scaling",
                      [](Case& c, double v) { c.run.start_velocity_scale = v; }));
+    k.push_back(real("run.max_overlap", "d", 0.1, {0, 1, true, false},
+                     "a contact overlapping more than this stops the run as a numerical blow-up",
+                     [](Case& c, double v) { c.run.max_overlap = v; }));
     // output
     k.push_back(real("output.slab_width_d", "d", 0.25, {0, 5, true, false}, "profile slab width",
                      [](Case& c, double v) { c.output.slab_width_d = v; }));
@@ -461,6 +464,7 @@ std::string case_to_toml(const Case& c) {
   put("run.max_flow_time", r.max_flow_time); put("run.measure_time", r.measure_time);
   put("run.measure_snapshots", r.measure_snapshots); put("run.threads", r.threads); put("run.packing", r.packing);
   put("run.start_state", r.start_state); put("run.start_velocity_scale", r.start_velocity_scale);
+  put("run.max_overlap", r.max_overlap);
   const auto& o = c.output;
   put("output.slab_width_d", o.slab_width_d); put("output.timeseries_interval", o.timeseries_interval);
   put("output.vtu_interval", o.vtu_interval); put("output.plots", o.plots);

@@ -65,6 +65,7 @@ struct RunControl {
   std::string packing;         // a saved settled packing to load; "" = build one
   std::string start_state;     // a saved flowing state to start the flow from; "" = from rest
   double start_velocity_scale; // factor on the start state's velocities and spins
+  double max_overlap;          // overlap (in d) that stops the run as a blow-up
 };
 
 struct Output {

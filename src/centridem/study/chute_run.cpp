@@ -63,6 +63,30 @@ double standard_error(const std::vector<double>& v) {
 
 }  // namespace
 
+void check_health(const System& s, const std::vector<ContactSample>& contacts, double d, double max_overlap) {
+  const Particles& p = s.particles;
+  const char* cause = "the time step is too large, or the stiffness too low for this acceleration "
+                      "(k should be well above m N g / d): lower run.dt_fraction or raise material.stiffness";
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 x = p.position(i), v = p.velocity(i);
+    if (!std::isfinite(x.x + x.y + x.z + v.x + v.y + v.z + p.wx[i] + p.wy[i] + p.wz[i]))
+      throw BlowUp(fmt::format("step {}: particle {} has a non-finite position or velocity; {}", s.step, p.id[i], cause));
+    if (x.y < s.box.lo.y - d || x.y > s.box.hi.y + d)
+      throw BlowUp(fmt::format("step {}: particle {} left the box (y = {:.4g} m, walls at {:.4g} and {:.4g} m); {}",
+                               s.step, p.id[i], x.y, s.box.lo.y, s.box.hi.y, cause));
+  }
+  for (const auto& c : contacts) {
+    const bool wall = c.j >= ContactSample::wall;
+    // A wall's branch is twice the centre-to-plane vector, so its length is 2 (r - xi).
+    const double overlap = wall ? p.radius[c.i] - 0.5 * norm(c.branch)
+                                : p.radius[c.i] + p.radius[c.j] - norm(c.branch);
+    if (overlap > max_overlap * d)
+      throw BlowUp(fmt::format("step {}: particle {} overlaps {} by {:.3g} d, above the limit run.max_overlap = {:g} d; {}",
+                               s.step, p.id[c.i], wall ? std::string("a wall") : fmt::format("particle {}", p.id[c.j]),
+                               overlap / d, max_overlap, cause));
+  }
+}
+
 theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
   theory::FlowParams fp;
   fp.h = r.flow.h;
@@ -198,6 +222,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     engine.reorder();
     if (!have_packing) {
       const auto settled = scenario::settle(engine, c, [&](double t, double ke) {
+        check_health(s, engine.contacts(), d, c.run.max_overlap);
         report("compaction", t, c.run.settle_max_time, 0, ke);
       });
       r.settle_time = settled.time;
@@ -231,6 +256,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const long long sample_steps = std::max<long long>(1, std::llround(c.output.timeseries_interval / s.dt));
   const int samples_per_window = std::max(1, static_cast<int>(std::lround(c.run.steady_window / c.output.timeseries_interval)));
   auto sample_row = [&] {
+    check_health(s, engine.contacts(), d, c.run.max_overlap);
     const double u = top_velocity(s, layout.base_top, flow.h, d);
     r.timeseries.push_back({s.time, scenario::kinetic_energy_per_flowing_particle(s.particles), u, engine.base_force()});
     return u;

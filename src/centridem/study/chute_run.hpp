@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "centridem/engine/system.hpp"
+#include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/measure/profiles.hpp"
 #include "centridem/theory/mu_i.hpp"
@@ -79,6 +79,17 @@ struct RunOptions {
   // Interrupted (SIGINT/SIGTERM handling lives in the caller).
   std::function<bool()> stop_requested;
 };
+
+// Thrown when the state has gone unphysical (NaN, overlaps too deep, a particle out of the
+// box); the message names the step, the particle and the likely cause. Checkpoints written
+// before stay.
+struct BlowUp : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Checks a state for the signs of a numerical blow-up; throws BlowUp. max_overlap is a
+// fraction of the mean diameter d; contacts come from Engine::contacts().
+void check_health(const System&, const std::vector<ContactSample>& contacts, double d, double max_overlap);
 
 // Thrown when stop_requested() asked the run to stop; a checkpoint has been written.
 struct Interrupted : std::runtime_error {
