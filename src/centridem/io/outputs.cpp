@@ -12,6 +12,21 @@ namespace centridem::io {
 
 std::string build_stamp() { return fmt::format("centridem {} (commit {})", version, git_commit); }
 
+std::string xml_escape(std::string_view text) {
+  std::string r;
+  for (char c : text) {
+    switch (c) {
+      case '&': r += "&amp;"; break;
+      case '<': r += "&lt;"; break;
+      case '>': r += "&gt;"; break;
+      case '"': r += "&quot;"; break;
+      case '\'': r += "&apos;"; break;
+      default: r += c;
+    }
+  }
+  return r;
+}
+
 std::string read_text_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream buf;

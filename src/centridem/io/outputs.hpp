@@ -3,6 +3,7 @@
 // timeseries.csv and case.toml. Every file written atomically (temporary file, rename).
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,9 @@ namespace centridem::io {
 
 // "centridem VERSION (commit COMMIT)", for file headers.
 std::string build_stamp();
+
+// Text with &, <, >, " and ' escaped, for XML (VTU, PVD) and HTML.
+std::string xml_escape(std::string_view text);
 
 // The whole file as text ("" when it cannot be read).
 std::string read_text_file(const std::filesystem::path& path);

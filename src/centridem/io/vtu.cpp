@@ -1,5 +1,7 @@
 #include "centridem/io/vtu.hpp"
 
+#include "centridem/io/outputs.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -22,20 +24,6 @@ namespace {
 static_assert(std::endian::native == std::endian::little || std::endian::native == std::endian::big);
 constexpr const char* byte_order = std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
 
-std::string xml_escape(std::string_view s) {
-  std::string r;
-  for (char c : s) {
-    switch (c) {
-      case '&': r += "&amp;"; break;
-      case '<': r += "&lt;"; break;
-      case '>': r += "&gt;"; break;
-      case '"': r += "&quot;"; break;
-      case '\'': r += "&apos;"; break;
-      default: r += c;
-    }
-  }
-  return r;
-}
 
 // An XML comment may not contain "--" nor end in '-'; a stamp from a dirty tree could.
 std::string comment_safe(std::string_view s) {

@@ -73,19 +73,6 @@ std::string base64(const std::string& in) {
   return out;
 }
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char ch : s) {
-    switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += ch;
-    }
-  }
-  return out;
-}
 
 fs::path write_report(const fs::path& dir) {
   const json manifest = read_json_or(dir / "sweep.json", json::object());
@@ -109,13 +96,13 @@ fs::path write_report(const fs::path& dir) {
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n";
-  h += fmt::format("<title>centridem sweep: {}</title>\n", html_escape(fs::absolute(dir).filename().string()));
+  h += fmt::format("<title>centridem sweep: {}</title>\n", io::xml_escape(fs::absolute(dir).filename().string()));
   h += "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"
        "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
        "th{background:#eee}td.l,th.l{text-align:left}tr.failed td{background:#fdd}tr.missing td{background:#ffd}"
        "figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}"
        ".scroll{overflow-x:auto}</style></head><body>\n";
-  h += fmt::format("<h1>centridem sweep: {}</h1>\n", html_escape(fs::absolute(dir).filename().string()));
+  h += fmt::format("<h1>centridem sweep: {}</h1>\n", io::xml_escape(fs::absolute(dir).filename().string()));
 
   // Versions: the report's build, and every build that produced a case.
   std::set<std::string> commits;
@@ -124,9 +111,9 @@ fs::path write_report(const fs::path& dir) {
     if (commit_col >= 0 && static_cast<std::size_t>(commit_col) < table[r].size() && !table[r][commit_col].empty())
       commits.insert((version_col >= 0 ? table[r][version_col] + " " : std::string()) + "(commit " + table[r][commit_col] + ")");
   h += fmt::format("<p>Report written {} by {}.<br>Cases run by: {}.<br>Sweep file: <code>{}</code>; base case: <code>{}</code>.</p>\n",
-                   date, html_escape(io::build_stamp()),
-                   commits.empty() ? std::string("-") : html_escape(fmt::format("centridem {}", fmt::join(commits, "; centridem "))),
-                   html_escape(manifest.value("sweep_file", "-")), html_escape(manifest.value("base", "-")));
+                   date, io::xml_escape(io::build_stamp()),
+                   commits.empty() ? std::string("-") : io::xml_escape(fmt::format("centridem {}", fmt::join(commits, "; centridem "))),
+                   io::xml_escape(manifest.value("sweep_file", "-")), io::xml_escape(manifest.value("base", "-")));
 
   std::size_t ok = 0, failed = 0, missing = 0;
   const int status_col = column("status");
@@ -146,12 +133,12 @@ fs::path write_report(const fs::path& dir) {
     for (const auto& f : expo["fits"]) {
       const bool headline = f.value("largest_R", false);
       h += fmt::format("<tr{}><td class=l>{}</td><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                       headline ? " style=\"font-weight:bold\"" : "", html_escape(f.value("quantity", "")),
-                       html_escape(f.value("scenario", "")), num(f["log_R_over_H0"], "{:g}"), f.value("n", 0),
+                       headline ? " style=\"font-weight:bold\"" : "", io::xml_escape(f.value("quantity", "")),
+                       io::xml_escape(f.value("scenario", "")), num(f["log_R_over_H0"], "{:g}"), f.value("n", 0),
                        num(f["exponent"]), num(f["error"]), num(f["error_from_points"]), num(f["study"]));
     }
     h += "</table>\n<p>Bold: each scenario's largest radius (the study's Fig. 8 and 9). " +
-         html_escape(expo.value("note", "")) + ".</p>\n";
+         io::xml_escape(expo.value("note", "")) + ".</p>\n";
   } else {
     h += "<p>No scenario has finished cases at two or more values of N: no exponent fitted.</p>\n";
   }
@@ -160,8 +147,8 @@ fs::path write_report(const fs::path& dir) {
     h += "<h2>Failures</h2>\n<table><tr><th class=l>case</th><th class=l>kind</th><th class=l>error</th><th class=l>log</th></tr>\n";
     for (const auto& f : failures)
       h += fmt::format("<tr class=failed><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td class=l><code>{}</code></td></tr>\n",
-                       html_escape(f.value("name", "")), html_escape(f.value("kind", "")),
-                       html_escape(f.value("error", "")), html_escape(f.value("log", "")));
+                       io::xml_escape(f.value("name", "")), io::xml_escape(f.value("kind", "")),
+                       io::xml_escape(f.value("error", "")), io::xml_escape(f.value("log", "")));
     h += "</table>\n";
   }
 
@@ -176,7 +163,7 @@ fs::path write_report(const fs::path& dir) {
     const std::string stem = f.stem().string();
     const auto cap = captions().count(stem) ? captions().at(stem) : stem;
     h += fmt::format("<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>\n",
-                     html_escape(cap), base64(io::read_text_file(f)));
+                     io::xml_escape(cap), base64(io::read_text_file(f)));
   }
 
   h += "<h2>Results</h2>\n";
@@ -189,18 +176,18 @@ fs::path write_report(const fs::path& dir) {
     for (const auto& s : shown)
       if (const int c = column(s); c >= 0) cols.push_back(c);
     h += "<div class=scroll><table><tr>";
-    for (int c : cols) h += fmt::format("<th class=l>{}</th>", html_escape(table[0][c]));
+    for (int c : cols) h += fmt::format("<th class=l>{}</th>", io::xml_escape(table[0][c]));
     h += "</tr>\n";
     for (std::size_t r = 1; r < table.size(); ++r) {
       const std::string st = status_col >= 0 && static_cast<std::size_t>(status_col) < table[r].size() ? table[r][status_col] : "";
-      h += fmt::format("<tr class=\"{}\">", html_escape(st));
+      h += fmt::format("<tr class=\"{}\">", io::xml_escape(st));
       for (int c : cols) {
         std::string v = static_cast<std::size_t>(c) < table[r].size() ? table[r][c] : "";
         char* end = nullptr;
         const double x = std::strtod(v.c_str(), &end);
         const bool numeric = !v.empty() && end && *end == '\0';
         if (numeric && v.find_first_of(".eE") != std::string::npos) v = fmt::format("{:.5g}", x);
-        h += fmt::format("<td{}>{}</td>", numeric ? "" : " class=l", html_escape(v));
+        h += fmt::format("<td{}>{}</td>", numeric ? "" : " class=l", io::xml_escape(v));
       }
       h += "</tr>\n";
     }
@@ -213,9 +200,9 @@ fs::path write_report(const fs::path& dir) {
   }
 
   if (fs::exists(dir / "sweep.toml"))
-    h += "<h2>The sweep</h2>\n<pre>" + html_escape(io::read_text_file(dir / "sweep.toml")) + "</pre>\n";
+    h += "<h2>The sweep</h2>\n<pre>" + io::xml_escape(io::read_text_file(dir / "sweep.toml")) + "</pre>\n";
   if (fs::exists(dir / "base.toml"))
-    h += "<h2>The base case</h2>\n<pre>" + html_escape(io::read_text_file(dir / "base.toml")) + "</pre>\n";
+    h += "<h2>The base case</h2>\n<pre>" + io::xml_escape(io::read_text_file(dir / "base.toml")) + "</pre>\n";
   h += "</body></html>\n";
   const fs::path out = dir / "report.html";
   io::write_file_atomic(out, h);
