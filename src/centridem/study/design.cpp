@@ -1,6 +1,8 @@
 // `centridem design`: inputs, the centrifuge scaling laws, warnings and the report.
 #include "centridem/study/design.hpp"
 
+#include "centridem/theory/power_law.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -213,28 +215,15 @@ PowerLawFit fit_power_law(const std::vector<double>& N, const std::vector<double
   if (N.size() != I.size()) throw std::invalid_argument("power-law fit: N and I have different lengths");
   const std::size_t n = N.size();
   if (n < 2) throw std::invalid_argument(fmt::format("power-law fit: needs at least 2 points, got {}", n));
-  double mx = 0.0, my = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n; ++i)
     if (!(N[i] > 0.0) || !(I[i] > 0.0) || !std::isfinite(N[i]) || !std::isfinite(I[i]))
       throw std::invalid_argument("power-law fit: N and I must be positive and finite");
-    mx += std::log(N[i]);
-    my += std::log(I[i]);
-  }
-  mx /= static_cast<double>(n);
-  my /= static_cast<double>(n);
-  double sxx = 0.0, sxy = 0.0, syy = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = std::log(N[i]) - mx, dy = std::log(I[i]) - my;
-    sxx += dx * dx;
-    sxy += dx * dy;
-    syy += dy * dy;
-  }
-  if (!(sxx > 0.0)) throw std::invalid_argument("power-law fit: needs points at 2 or more distinct N");
+  const auto p = theory::fit_power_law(N, I);
+  if (!p) throw std::invalid_argument("power-law fit: needs points at 2 or more distinct N");
   PowerLawFit f;
-  f.b = sxy / sxx;
-  f.a = std::exp(my - f.b * mx);
-  const double ss_res = std::max(0.0, syy - f.b * sxy);
-  f.r2 = syy > 0.0 ? 1.0 - ss_res / syy : nan_value;
+  f.b = p->exponent;
+  f.a = p->prefactor;
+  f.r2 = p->r2;
   f.points = n;
   f.N_min = *std::min_element(N.begin(), N.end());
   f.N_max = *std::max_element(N.begin(), N.end());

@@ -1,4 +1,5 @@
 #pragma once
+#include "centridem/theory/power_law.hpp"
 // A sweep folder's aggregate files (docs/sweep.md): sweep.json (the expanded sweep),
 // failures.json, results.csv (one row per case) and exponents.json (power laws in N).
 #include <filesystem>
@@ -25,16 +26,9 @@ struct Failure {
 // DIR/failures.json: the failures of the last sweep run ([] when none).
 void write_failures(const std::filesystem::path& dir, const std::vector<Failure>&);
 
-// y = prefactor * N^exponent, by least squares on (ln N, ln y).
-struct PowerLaw {
-  double exponent = 0, prefactor = 0;
-  std::optional<double> error;              // standard error from the scatter (3 points or more)
-  std::optional<double> error_from_points;  // from the points' own uncertainties, when given
-  std::size_t n = 0;
-};
-// Points with N <= 0 or y <= 0 (or not finite) are left out; nullopt below 2 distinct N.
-std::optional<PowerLaw> fit_power_law(const std::vector<double>& N, const std::vector<double>& y,
-                                      const std::vector<double>& y_error = {});
+// The exponents' fit lives with the theory; named here for the sweep's callers.
+using theory::PowerLaw;
+using theory::fit_power_law;
 
 struct CollectSummary {
   std::size_t cases = 0, ok = 0, failed = 0, missing = 0;
