@@ -186,10 +186,11 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const bool have_packing = !c.run.packing.empty() || opt.resume;
   System s = have_packing ? scenario::chute_system(c) : scenario::build_chute(c);
   r.dt = s.dt;
+  long long first_step = 0;  // of this process: a resumed run starts counting at its checkpoint
   auto report = [&](const std::string& phase, double t, double duration, double u, double ke) {
     if (!opt.progress) return;
     const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
-    opt.progress({phase, t, duration, wall > 0 ? static_cast<double>(s.step) / wall : 0.0, u, ke});
+    opt.progress({phase, t, duration, wall > 0 ? static_cast<double>(s.step - first_step) / wall : 0.0, u, ke});
   };
   std::vector<double> saved_forces[6];
   if (opt.resume) {
@@ -214,6 +215,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.settled = true;
   }
   Engine engine(s, c.run.skin_d * d);
+  first_step = s.step;
   if (opt.resume) {
     Particles& p = s.particles;
     int k = 0;
@@ -398,7 +400,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.headline_fit = r.coriolis_fits.front();
   }
   r.wall_time = std::chrono::duration<double>(Clock::now() - t_start).count();
-  r.particle_steps_per_second = static_cast<double>(s.step) * static_cast<double>(r.flowing_particles) / r.wall_time;
+  r.particle_steps_per_second = static_cast<double>(s.step - first_step) * static_cast<double>(r.flowing_particles) / r.wall_time;
   return r;
 }
 
