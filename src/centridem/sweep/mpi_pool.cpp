@@ -106,11 +106,7 @@ std::vector<TaskResult> mpi_coordinate(const Plan& plan, const std::filesystem::
   const bool workers = world_size() > 1;
   if (!workers && rank0_jobs <= 0) throw std::runtime_error("no rank runs cases: --rank0-jobs 0 needs mpirun -np 2 or more");
   while (!sched.done()) {
-    if (interrupted()) {
-      kids.kill_all();
-      sched.fail_unfinished("interrupted");
-      break;
-    }
+    if (stop_if_interrupted(kids, sched)) break;
     bool busy = false;
     while (auto m = try_receive(MPI_ANY_SOURCE, tag_ready)) {
       const auto& [rank, j] = *m;

@@ -375,16 +375,19 @@ void Scheduler::fail_unfinished(const std::string& why) {
 
 std::vector<TaskResult> Scheduler::results() const { return results_; }
 
+bool stop_if_interrupted(ChildSet& kids, Scheduler& sched) {
+  if (!interrupted()) return false;
+  kids.kill_all();
+  sched.fail_unfinished("interrupted");
+  return true;
+}
+
 std::vector<TaskResult> run_local(const Plan& plan, const fs::path& exe, int jobs, const Events& events) {
   InterruptGuard guard;
   Scheduler sched(plan, events);
   ChildSet kids;
   while (!sched.done()) {
-    if (interrupted()) {
-      kids.kill_all();
-      sched.fail_unfinished("interrupted");
-      break;
-    }
+    if (stop_if_interrupted(kids, sched)) break;
     bool busy = false;
     while (kids.size() < static_cast<std::size_t>(jobs)) {
       const auto t = sched.next();

@@ -129,6 +129,10 @@ class ChildSet {
   std::filesystem::path exe_;
 };
 
+// After Ctrl-C or SIGTERM: kills the children and marks the unfinished tasks as interrupted
+// (resumed by the next run); returns whether the loop must stop.
+bool stop_if_interrupted(ChildSet&, Scheduler&);
+
 // ---- MPI (a build without MPI throws from mpi_init) ----
 // Launched by mpirun/mpiexec (OpenMPI, MPICH or a PMI launcher): the command then needs MPI_Init.
 bool launched_by_mpi();
