@@ -33,7 +33,9 @@ file(GLOB_RECURSE CENTRIDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/ce
 add_library(centridem_lib STATIC ${CENTRIDEM_SOURCES})
 add_dependencies(centridem_lib centridem_version)
 target_include_directories(centridem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
-target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic)
+# Floating point without errno or trap semantics (values are unchanged): sqrt becomes one
+# instruction and guarded divisions become selects, so the contact loop vectorises.
+target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic -fno-math-errno -fno-trapping-math)
 target_compile_definitions(centridem_lib PUBLIC CENTRIDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(CENTRIDEM_NATIVE)
   target_compile_options(centridem_lib PUBLIC -march=native)

@@ -1,7 +1,10 @@
 // The neighbour list finds exactly the contacts an all-pairs search finds, across every
-// periodic face and corner, and a dense periodic packing conserves momentum.
+// periodic face and corner; the engine's batched, vectorised force loop gives exactly the
+// contact law summed over all pairs; and a dense periodic packing conserves momentum.
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include <array>
 #include <random>
 #include <set>
 #include <utility>
@@ -60,7 +63,65 @@ std::set<std::pair<std::size_t, std::size_t>> engine_contacts(const Engine& e) {
   return out;
 }
 
+// Forces and torques (fx, fy, fz, tx, ty, tz per particle) from contact::pair_force over all
+// pairs i < j in order, the plain way, then the walls; fixed particles get none.
+std::vector<std::array<double, 6>> plain_forces(const System& s) {
+  const Particles& p = s.particles;
+  std::vector<std::array<double, 6>> f(p.size(), std::array<double, 6>{});
+  auto add = [&](std::size_t i, const Vec3& force, const Vec3& torque) {
+    f[i][0] += force.x; f[i][1] += force.y; f[i][2] += force.z;
+    f[i][3] += torque.x; f[i][4] += torque.y; f[i][5] += torque.z;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (p.fixed[i] && p.fixed[j]) continue;
+      const Vec3 d = s.box.minimum_image(p.position(j) - p.position(i));
+      const double dist = norm(d), reach = p.radius[i] + p.radius[j];
+      if (dist >= reach) continue;
+      const auto c = contact::pair_force(d / dist, reach - dist, p.radius[i], p.radius[j], p.velocity(i),
+                                         p.velocity(j), p.spin(i), p.spin(j),
+                                         contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]), s.material);
+      add(i, c.on_i, c.torque_i);
+      add(j, -c.on_i, c.torque_j);
+    }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) {
+      f[i] = {};
+      continue;
+    }
+    for (const PlaneWall& w : s.walls) {
+      const double gap = dot(p.position(i) - w.point, w.normal);
+      if (gap >= p.radius[i]) continue;
+      const auto c = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i], s.wall_material);
+      add(i, c.on_i, c.torque_i);
+    }
+  }
+  return f;
+}
+
 }  // namespace
+
+TEST(ForceLoop, EqualsThePlainSumOfTheContactLawBitForBit) {
+  // 1200 particles: the list spans several batches of the vector kernel, and some pairs
+  // touch across periodic faces, some particles touch the walls, some are fixed.
+  System s = random_packing(5, false, 1200);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  Engine engine(s, 0.2 * diameter);
+  engine.run(20);
+  engine.refresh();
+  omp_set_num_threads(saved);
+  const auto expected = plain_forces(s);
+  const Particles& p = s.particles;
+  std::size_t wall_contacts = 0;
+  for (const auto& c : engine.contacts()) wall_contacts += c.j >= ContactSample::wall;
+  ASSERT_GT(engine.contact_count(), 2 * kernel::ContactBatch::capacity);
+  ASSERT_GT(wall_contacts, 0u);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::array<double, 6> got{p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]};
+    for (int c = 0; c < 6; ++c) ASSERT_EQ(got[c], expected[i][c]) << "particle " << i << " component " << c;
+  }
+}
 
 TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {
   for (unsigned seed : {1u, 2u, 3u}) {

@@ -53,13 +53,12 @@ inline Force pair_force(const Vec3& n, double xi, double r_i, double r_j, const 
   const Vec3 v_c = (v_i + cross(w_i, l_i)) - (v_j + cross(w_j, l_j));
   const Vec3 u_t = v_c - dot(v_c, n) * n;
   const double u_t_norm = norm(u_t);
-  Vec3 f_t{};
-  if (u_t_norm > 0.0) {
-    // sqrt(2/7) = 0.534522483824848...
-    const double viscous = 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km * u_t_norm;
-    const double magnitude = std::min(mat.friction * std::abs(f_n), viscous);
-    f_t = (-magnitude / u_t_norm) * u_t;
-  }
+  // sqrt(2/7) = 0.534522483824848...
+  const double viscous = 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km * u_t_norm;
+  const double magnitude = std::min(mat.friction * std::abs(f_n), viscous);
+  // Without sliding (u_t = 0) the magnitude is zero; the guard on the division is a select,
+  // not a branch, so that loops over many contacts vectorise.
+  const Vec3 f_t = (-magnitude / (u_t_norm > 0.0 ? u_t_norm : 1.0)) * u_t;
   return {-f_n * n + f_t, cross(l_i, f_t), cross(l_j, -f_t), f_n};
 }
 

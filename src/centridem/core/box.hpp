@@ -2,6 +2,7 @@
 // The simulation box: [lo, hi] in each direction, periodic or bounded per direction.
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "centridem/core/vec3.hpp"
 
@@ -18,6 +19,18 @@ struct Box {
   static double nearest_image(double d, double length) {
     if (std::abs(d) <= 0.5 * length) return d;
     return d - length * std::nearbyint(d / length);
+  }
+  // The same for a separation of two wrapped positions (|d| < length, so one shift at most),
+  // by selects, which vectorise; half = length / 2, or infinity for a bounded direction.
+  static double nearest_wrapped_image(double d, double half, double length) {
+    d = d > half ? d - length : d;
+    return d < -half ? d + length : d;
+  }
+  // half for nearest_wrapped_image along each direction.
+  Vec3 image_half_lengths() const {
+    constexpr double open = std::numeric_limits<double>::infinity();
+    const Vec3 L = length();
+    return {periodic[0] ? 0.5 * L.x : open, periodic[1] ? 0.5 * L.y : open, periodic[2] ? 0.5 * L.z : open};
   }
   Vec3 minimum_image(Vec3 d) const {
     const Vec3 L = length();

@@ -1,5 +1,7 @@
 #include "centridem/engine/engine.hpp"
 
+#include "centridem/engine/integrator.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -52,17 +54,15 @@ void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_
   }
 }
 
-// Plane walls touching particle i: visit(wall, branch, force).
+// Wall w, if it touches particle i: visit(branch, force).
 template <class Visit>
-void visit_walls_of(const System& sys, std::size_t i, Visit&& visit) {
+void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Visit&& visit) {
   const Particles& p = sys.particles;
   if (p.fixed[i]) return;
-  for (const PlaneWall& w : sys.walls) {
-    const double gap = dot(p.position(i) - w.point, w.normal);
-    if (gap >= p.radius[i]) continue;
-    const auto f = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i], sys.wall_material);
-    visit(w, -2.0 * gap * w.normal, f);
-  }
+  const double gap = dot(p.position(i) - w.point, w.normal);
+  if (gap >= p.radius[i]) return;
+  const auto f = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i], sys.wall_material);
+  visit(-2.0 * gap * w.normal, f);
 }
 
 }  // namespace
@@ -106,20 +106,9 @@ void Engine::step() {
 
 void Engine::half_kick() {
   Particles& p = sys_.particles;
-  const double h = 0.5 * sys_.dt;
-  const Field& f = sys_.field;
   const std::size_t n = p.size();
   for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-  for (std::size_t i = begin; i < end; ++i) {
-    if (p.fixed[i]) continue;
-    const Vec3 a = f.acceleration(p.position(i));
-    p.vx[i] += h * (p.fx[i] * p.inv_mass[i] + a.x);
-    p.vy[i] += h * (p.fy[i] * p.inv_mass[i] + a.y);
-    p.vz[i] += h * (p.fz[i] * p.inv_mass[i] + a.z);
-    p.wx[i] += h * p.tx[i] * p.inv_inertia[i];
-    p.wy[i] += h * p.ty[i] * p.inv_inertia[i];
-    p.wz[i] += h * p.tz[i] * p.inv_inertia[i];
-  }
+    integrator::kick(p, sys_.field, 0.5 * sys_.dt, begin, end);
   });
 }
 
@@ -134,27 +123,15 @@ void Engine::rotate_half() {
   Particles& p = sys_.particles;
   const std::size_t n = p.size();
   for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-  for (std::size_t i = begin; i < end; ++i) {
-    if (p.fixed[i]) continue;
-    const double vx = p.vx[i], vy = p.vy[i];
-    p.vx[i] = cv * vx - sv * vy;
-    p.vy[i] = sv * vx + cv * vy;
-    const double wx = p.wx[i], wy = p.wy[i];
-    p.wx[i] = cw * wx - sw * wy;
-    p.wy[i] = sw * wx + cw * wy;
-  }
+    integrator::rotate(p, cv, sv, cw, sw, begin, end);
   });
 }
 
 void Engine::drift() {
   Particles& p = sys_.particles;
-  const double dt = sys_.dt;
   const std::size_t n = p.size();
   for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
-      if (p.fixed[i]) continue;
-      p.set_position(i, sys_.box.wrap(p.position(i) + dt * p.velocity(i)));
-    }
+    integrator::drift(p, sys_.box, sys_.dt, begin, end);
   });
 }
 
@@ -166,39 +143,42 @@ void Engine::compute_forces() {
   const std::size_t n = p.size();
   const int threads = thread_count(n);
   buffers_.resize(threads);
+  const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
   for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
     ThreadForces& b = buffers_[t];
-    b.reset(n, t == 0 ? &p : nullptr);
-    for (std::size_t i = begin; i < end; ++i) {
-      visit_pairs_of(sys_, neighbors_, i, [&](std::size_t j, const Vec3&, const contact::Force& f) {
-        b.add(i, f.on_i, f.torque_i);
-        b.add(j, -f.on_i, f.torque_j);
-        if (p.fixed[j]) b.base -= f.on_i;
-        if (p.fixed[i]) b.base += f.on_i;
-        ++b.contacts;
-      });
+    b.reset(n);
+    constexpr std::size_t batch = kernel::ContactBatch::capacity;
+    for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
+      kernel::evaluate_batch(p, sys_.box, sys_.material, neighbors_.owners().data(), neighbors_.partners().data(), k,
+                             std::min(batch, offsets[end] - k), *b.batch);
+      b.add_batch(p);
     }
   });
-  // The threads' pair forces summed in thread order, plus the walls (each particle's own).
+  // The threads' pair forces summed in thread order, then the walls (each particle's own,
+  // wall after wall).
   for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
     ThreadForces& mine = buffers_[t];
-    for (std::size_t i = begin; i < end; ++i) {
-      double f[6] = {p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]};
-      for (std::size_t b = 1; b < buffers_.size(); ++b)
-        for (int c = 0; c < 6; ++c) f[c] += buffers_[b].f[c][i];
-      if (p.fixed[i]) {
-        // Fixed particles never move; their entries would only mislead.
-        for (double& v : f) v = 0.0;
-      } else {
-        visit_walls_of(sys_, i, [&](const PlaneWall& w, const Vec3&, const contact::Force& wf) {
-          f[0] += wf.on_i.x; f[1] += wf.on_i.y; f[2] += wf.on_i.z;
-          f[3] += wf.torque_i.x; f[4] += wf.torque_i.y; f[5] += wf.torque_i.z;
+    double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
+    const double* __restrict first = buffers_[0].sums.data();
+    for (std::size_t i = begin; i < end; ++i)
+      for (int c = 0; c < 6; ++c) sums[c][i] = first[6 * i + c];
+    for (std::size_t b = 1; b < buffers_.size(); ++b) {
+      const double* __restrict part = buffers_[b].sums.data();
+      for (std::size_t i = begin; i < end; ++i)
+        for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
+    }
+    // Fixed particles never move; their entries would only mislead.
+    for (int c = 0; c < 6; ++c)
+      for (std::size_t i = begin; i < end; ++i) sums[c][i] = p.fixed[i] ? 0.0 : sums[c][i];
+    for (const PlaneWall& w : sys_.walls) {
+      for (std::size_t i = begin; i < end; ++i) {
+        visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
+          p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
+          p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
           if (w.is_base) mine.base -= wf.on_i;
           ++mine.contacts;
         });
       }
-      p.fx[i] = f[0]; p.fy[i] = f[1]; p.fz[i] = f[2];
-      p.tx[i] = f[3]; p.ty[i] = f[4]; p.tz[i] = f[5];
     }
   });
   base_force_ = {};
@@ -209,19 +189,35 @@ void Engine::compute_forces() {
   }
 }
 
-void Engine::ThreadForces::reset(std::size_t n, Particles* direct) {
-  if (direct) {
-    std::vector<double>* arrays[6] = {&direct->fx, &direct->fy, &direct->fz, &direct->tx, &direct->ty, &direct->tz};
-    for (int c = 0; c < 6; ++c) {
-      std::fill(arrays[c]->begin(), arrays[c]->end(), 0.0);
-      f[c] = arrays[c]->data();
+// The batch's contact forces, added in list order. The list is sorted by i and every j
+// exceeds its i, so all the additions to particle i as a j come before its own run of
+// entries: summing that run in registers adds the same numbers in the same order as
+// adding to memory entry by entry, without waiting on the store of the previous entry.
+void Engine::ThreadForces::add_batch(const Particles& p) {
+  const kernel::ContactBatch& c = *batch;
+  double* __restrict f = sums.data();
+  std::size_t k = 0;
+  while (k < c.count) {
+    const std::uint32_t i = c.i[c.entry[k]];
+    double* __restrict fi = f + 6 * static_cast<std::size_t>(i);
+    double on_i[6] = {fi[0], fi[1], fi[2], fi[3], fi[4], fi[5]};
+    for (; k < c.count && c.i[c.entry[k]] == i; ++k) {
+      double* __restrict fj = f + 6 * static_cast<std::size_t>(c.j[c.entry[k]]);
+      const Vec3 force{c.fx[k], c.fy[k], c.fz[k]};
+      on_i[0] += force.x; on_i[1] += force.y; on_i[2] += force.z;
+      on_i[3] += c.tix[k]; on_i[4] += c.tiy[k]; on_i[5] += c.tiz[k];
+      fj[0] -= force.x; fj[1] -= force.y; fj[2] -= force.z;
+      fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
+      if (p.fixed[c.j[c.entry[k]]]) base -= force;
+      if (p.fixed[i]) base += force;
     }
-  } else {
-    for (int c = 0; c < 6; ++c) {
-      storage[c].assign(n, 0.0);
-      f[c] = storage[c].data();
-    }
+    for (int d = 0; d < 6; ++d) fi[d] = on_i[d];
   }
+  contacts += c.count;
+}
+
+void Engine::ThreadForces::reset(std::size_t n) {
+  sums.assign(6 * n, 0.0);
   base = {};
   contacts = 0;
 }
@@ -234,9 +230,11 @@ std::vector<ContactSample> Engine::contacts() const {
     });
   }
   for (std::size_t i = 0; i < sys_.particles.size(); ++i) {
-    visit_walls_of(sys_, i, [&](const PlaneWall& w, const Vec3& branch, const contact::Force& f) {
-      out.push_back({i, w.is_base ? ContactSample::base_wall : ContactSample::wall, branch, f.on_i});
-    });
+    for (const PlaneWall& w : sys_.walls) {
+      visit_wall(sys_, w, i, [&](const Vec3& branch, const contact::Force& f) {
+        out.push_back({i, w.is_base ? ContactSample::base_wall : ContactSample::wall, branch, f.on_i});
+      });
+    }
   }
   return out;
 }

@@ -3,8 +3,10 @@
 // rotation, drift and periodic wrap, half rotation, forces at the new positions, half kick.
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <vector>
 
+#include "centridem/engine/pair_kernel.hpp"
 #include "centridem/engine/system.hpp"
 #include "centridem/neighbor/neighbor_list.hpp"
 
@@ -51,18 +53,15 @@ class Engine {
   void rotate_half();
   void drift();
 
-  // One thread's share of the pair forces and torques (fx, fy, fz, tx, ty, tz). Thread 0
-  // sums straight into the particles' arrays, so one thread needs no buffer and no pass.
+  // One thread's share of the pair forces and torques, six numbers per particle side by
+  // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
   struct ThreadForces {
-    double* f[6] = {};
-    std::vector<double> storage[6];
+    std::vector<double> sums;
     Vec3 base{};
     std::size_t contacts = 0;
-    void reset(std::size_t n, Particles* direct);
-    void add(std::size_t i, const Vec3& force, const Vec3& torque) {
-      f[0][i] += force.x; f[1][i] += force.y; f[2][i] += force.z;
-      f[3][i] += torque.x; f[4][i] += torque.y; f[5][i] += torque.z;
-    }
+    std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
+    void reset(std::size_t n);
+    void add_batch(const Particles&);
   };
 
   System& sys_;

@@ -4,25 +4,37 @@
 #include <array>
 #include <cmath>
 
+#include "centridem/core/vector_clones.hpp"
+
 namespace centridem {
 
 bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
   if (x0_.size() != p.size()) return true;
-  const double limit2 = 0.25 * skin_ * skin_;
-  auto moved_in = [&](std::size_t i) {
-    if (p.fixed[i]) return false;
-    const Vec3 d = box.minimum_image(Vec3{p.x[i] - x0_[i], p.y[i] - y0_[i], p.z[i] - z0_[i]});
-    return norm2(d) > limit2;
-  };
+  return moved_beyond(p, box, 0.25 * skin_ * skin_);
+}
+
+// Whether a moving particle is more than sqrt(limit2) from its place at the last build. No
+// early exit: the whole loop vectorises, and most steps have to look at every particle anyway.
+CENTRIDEM_VECTOR_CLONES
+bool NeighborList::moved_beyond(const Particles& p, const Box& box, double limit2) const {
+  const Vec3 L = box.length(), half = box.image_half_lengths();
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict x0 = x0_.data();
+  const double* __restrict y0 = y0_.data();
+  const double* __restrict z0 = z0_.data();
+  const std::uint8_t* __restrict fixed = p.fixed.data();
   const std::size_t n = p.size();
-  bool moved = false;
-  if (n < 4096) {  // a parallel region would cost more than the loop
-    for (std::size_t i = 0; i < n && !moved; ++i) moved = moved_in(i);
-    return moved;
+  int moved = 0;
+#pragma omp simd reduction(| : moved)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
+    const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
+    const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
+    moved |= (!fixed[i] && dx * dx + dy * dy + dz * dz > limit2) ? 1 : 0;
   }
-#pragma omp parallel for schedule(static) reduction(|| : moved)
-  for (std::size_t i = 0; i < n; ++i) moved = moved || moved_in(i);
-  return moved;
+  return moved != 0;
 }
 
 double NeighborList::cutoff(const Particles& p) const {
@@ -45,6 +57,9 @@ void NeighborList::build(const Particles& p, const Box& box) {
   } else {
     build_all_pairs(p, box);
   }
+  owners_.resize(partners_.size());
+  for (std::size_t i = 0; i + 1 < offsets_.size(); ++i)
+    std::fill(owners_.begin() + offsets_[i], owners_.begin() + offsets_[i + 1], static_cast<std::uint32_t>(i));
   x0_ = p.x;
   y0_ = p.y;
   z0_ = p.z;

@@ -28,6 +28,8 @@ class NeighborList {
   // Partners of i: partners()[offsets()[i] .. offsets()[i+1]).
   const std::vector<std::uint32_t>& offsets() const { return offsets_; }
   const std::vector<std::uint32_t>& partners() const { return partners_; }
+  // The flat form of the same list: entry k is the pair (owners()[k], partners()[k]).
+  const std::vector<std::uint32_t>& owners() const { return owners_; }
 
  private:
   struct Grid {
@@ -35,13 +37,14 @@ class NeighborList {
     std::array<int, 3> cells{};
     std::vector<std::uint32_t> cell_of, start, members;
   };
+  bool moved_beyond(const Particles&, const Box&, double limit2) const;
   double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
   void build_cells(const Particles&, const Box&, const Grid&);
   void build_all_pairs(const Particles&, const Box&);
 
   double skin_;
   std::size_t builds_ = 0;
-  std::vector<std::uint32_t> offsets_, partners_;
+  std::vector<std::uint32_t> offsets_, partners_, owners_;
   std::vector<double> x0_, y0_, z0_;  // positions at the last build
 };
 

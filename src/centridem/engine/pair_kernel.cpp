@@ -1,0 +1,112 @@
+#include "centridem/engine/pair_kernel.hpp"
+
+#include <cmath>
+
+#include "centridem/core/vector_clones.hpp"
+
+namespace centridem::kernel {
+
+namespace {
+
+CENTRIDEM_VECTOR_CLONES
+void separations(const Particles& p, const Box& box, const std::uint32_t* __restrict owners,
+                 const std::uint32_t* __restrict partners, std::size_t first, std::size_t size, ContactBatch& b) {
+  const Vec3 L = box.length(), half = box.image_half_lengths();
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict radius = p.radius.data();
+  owners += first;
+  partners += first;
+  std::uint32_t* __restrict bi = b.i;
+  std::uint32_t* __restrict bj = b.j;
+  double* __restrict bx = b.dx;
+  double* __restrict by = b.dy;
+  double* __restrict bz = b.dz;
+  double* __restrict bd2 = b.dist2;
+  std::uint8_t* __restrict touching = b.touching;
+#pragma omp simd
+  for (std::size_t s = 0; s < size; ++s) {
+    const std::uint32_t i = owners[s], j = partners[s];
+    const double dx = Box::nearest_wrapped_image(x[j] - x[i], half.x, L.x);
+    const double dy = Box::nearest_wrapped_image(y[j] - y[i], half.y, L.y);
+    const double dz = Box::nearest_wrapped_image(z[j] - z[i], half.z, L.z);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double reach = radius[i] + radius[j];
+    bi[s] = i;
+    bj[s] = j;
+    bx[s] = dx;
+    by[s] = dy;
+    bz[s] = dz;
+    bd2[s] = d2;
+    touching[s] = d2 < reach * reach;
+  }
+}
+
+CENTRIDEM_VECTOR_CLONES
+void contact_forces(const Particles& p, const contact::Material& mat, ContactBatch& b) {
+  const double* __restrict vx = p.vx.data();
+  const double* __restrict vy = p.vy.data();
+  const double* __restrict vz = p.vz.data();
+  const double* __restrict wx = p.wx.data();
+  const double* __restrict wy = p.wy.data();
+  const double* __restrict wz = p.wz.data();
+  const double* __restrict radius = p.radius.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  // The batch's columns as unaliased pointers too: indexed loads from arrays inside a
+  // struct reached by reference are not turned into vector gathers.
+  const std::uint32_t* __restrict entry = b.entry;
+  const std::uint32_t* __restrict bi = b.i;
+  const std::uint32_t* __restrict bj = b.j;
+  const double* __restrict bx = b.dx;
+  const double* __restrict by = b.dy;
+  const double* __restrict bz = b.dz;
+  const double* __restrict bd2 = b.dist2;
+  double* __restrict fx = b.fx;
+  double* __restrict fy = b.fy;
+  double* __restrict fz = b.fz;
+  double* __restrict tix = b.tix;
+  double* __restrict tiy = b.tiy;
+  double* __restrict tiz = b.tiz;
+  double* __restrict tjx = b.tjx;
+  double* __restrict tjy = b.tjy;
+  double* __restrict tjz = b.tjz;
+  const std::size_t n = b.count;
+#pragma omp simd
+  for (std::size_t c = 0; c < n; ++c) {
+    const std::uint32_t s = entry[c];
+    const std::uint32_t i = bi[s], j = bj[s];
+    const double dist = std::sqrt(bd2[s]);
+    const Vec3 normal = Vec3{bx[s], by[s], bz[s]} / dist;
+    const double ri = radius[i], rj = radius[j];
+    const contact::Force f = contact::pair_force(normal, (ri + rj) - dist, ri, rj, {vx[i], vy[i], vz[i]},
+                                                 {vx[j], vy[j], vz[j]}, {wx[i], wy[i], wz[i]}, {wx[j], wy[j], wz[j]},
+                                                 contact::reduced_mass(inv_mass[i], inv_mass[j]), mat);
+    fx[c] = f.on_i.x;
+    fy[c] = f.on_i.y;
+    fz[c] = f.on_i.z;
+    tix[c] = f.torque_i.x;
+    tiy[c] = f.torque_i.y;
+    tiz[c] = f.torque_i.z;
+    tjx[c] = f.torque_j.x;
+    tjy[c] = f.torque_j.y;
+    tjz[c] = f.torque_j.z;
+  }
+}
+
+}  // namespace
+
+void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const std::uint32_t* owners,
+                    const std::uint32_t* partners, std::size_t first, std::size_t size, ContactBatch& b) {
+  separations(p, box, owners, partners, first, size, b);
+  // Every entry is written to the next free slot; only those in contact advance it.
+  std::size_t m = 0;
+  for (std::size_t s = 0; s < size; ++s) {
+    b.entry[m] = static_cast<std::uint32_t>(s);
+    m += b.touching[s];
+  }
+  b.count = m;
+  contact_forces(p, mat, b);
+}
+
+}  // namespace centridem::kernel

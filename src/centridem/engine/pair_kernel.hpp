@@ -1,0 +1,37 @@
+#pragma once
+// How the engine evaluates the contact law over its neighbour list, fast. The list is taken
+// a batch of entries at a time: (1) the separations of all entries are computed, (2) the
+// entries in contact picked out, (3) the contact law (contact::pair_force, its only
+// definition) run over those in a loop without branches. Passes (1) and (3) are plain loops
+// over arrays that the compiler turns into vector code. The engine then adds the forces to
+// the particles in list order, so the sums are those of a plain loop over the list.
+#include <cstddef>
+#include <cstdint>
+
+#include "centridem/contact/contact_law.hpp"
+#include "centridem/core/box.hpp"
+#include "centridem/core/particles.hpp"
+
+namespace centridem::kernel {
+
+// A batch of list entries and the contacts among them (structure of arrays).
+struct ContactBatch {
+  static constexpr std::size_t capacity = 256;
+  // Per entry of the batch: the pair, x_j - x_i (minimum image, m), and whether it touches.
+  alignas(64) std::uint32_t i[capacity], j[capacity];
+  alignas(64) double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
+  alignas(64) std::uint8_t touching[capacity];
+  // Per contact: its entry, the force on i (on j the opposite, N), torques on i and j (N m).
+  std::size_t count = 0;
+  alignas(64) std::uint32_t entry[capacity];
+  alignas(64) double fx[capacity], fy[capacity], fz[capacity];
+  alignas(64) double tix[capacity], tiy[capacity], tiz[capacity];
+  alignas(64) double tjx[capacity], tjy[capacity], tjz[capacity];
+};
+
+// Fills the batch with the list entries [first, first + size) (size <= capacity) of the
+// pairs (owners[k], partners[k]), finds the contacts among them and evaluates their forces.
+void evaluate_batch(const Particles&, const Box&, const contact::Material&, const std::uint32_t* owners,
+                    const std::uint32_t* partners, std::size_t first, std::size_t size, ContactBatch&);
+
+}  // namespace centridem::kernel
