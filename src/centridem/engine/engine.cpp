@@ -16,21 +16,27 @@ constexpr std::size_t parallel_threshold = 512;
 
 int thread_count(std::size_t n) { return n > parallel_threshold ? omp_get_max_threads() : 1; }
 
-// Runs body(thread, begin, end) over a fixed partition of [0, n) into contiguous blocks,
-// one per thread: the partition depends only on n and the thread count, so reductions
-// done in thread order give the same bits every run. One thread: no parallel region.
+// Thread t's block of particles [begin, end) when a team of T shares [0, n): a fixed
+// partition into contiguous blocks, depending only on n and T, so that sums done in thread
+// order give the same bits every run.
+struct Block {
+  std::size_t begin, end;
+};
+Block block_of(std::size_t n, int t, int T) {
+  const auto tt = static_cast<std::size_t>(t), TT = static_cast<std::size_t>(T);
+  return {n * tt / TT, n * (tt + 1) / TT};
+}
+
+// Runs body(t, T) on every thread t of a team of T = `threads` (just the caller when one).
+// The body synchronises with `omp barrier` and `omp single`, which with one thread are no-ops.
 template <class Body>
-void for_blocks(std::size_t n, int threads, Body&& body) {
+void in_team(int threads, Body&& body) {
   if (threads <= 1) {
-    body(0, std::size_t{0}, n);
+    body(0, 1);
     return;
   }
 #pragma omp parallel num_threads(threads)
-  {
-    const auto t = static_cast<std::size_t>(omp_get_thread_num());
-    const auto T = static_cast<std::size_t>(omp_get_num_threads());
-    body(static_cast<int>(t), n * t / T, n * (t + 1) / T);
-  }
+  body(omp_get_thread_num(), omp_get_num_threads());
 }
 
 // Pairs (i, j > i) of particle i that are in contact: visit(j, branch, force).
@@ -73,9 +79,23 @@ std::vector<PlaneWall> box_walls(const Vec3& lo, const Vec3& hi) {
 
 Engine::Engine(System& system, double skin) : sys_(system), neighbors_(skin) { refresh(); }
 
+int Engine::prepare_team() {
+  const int threads = thread_count(sys_.particles.size());
+  if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(threads);
+  moved_.assign(threads, 0);
+  team_ = threads;
+  return threads;
+}
+
 void Engine::refresh() {
   neighbors_.build(sys_.particles, sys_.box);
-  compute_forces();
+  in_team(prepare_team(), [&](int t, int T) {
+    if (t == 0) team_ = T;
+    const Block b = block_of(sys_.particles.size(), t, T);
+    pair_forces(t, b.begin, b.end);
+#pragma omp barrier
+    sum_forces(t, T, b.begin, b.end);
+  });
 }
 
 void Engine::reorder() {
@@ -83,110 +103,113 @@ void Engine::reorder() {
   neighbors_.build(sys_.particles, sys_.box);
 }
 
+void Engine::step() { run(1); }
+
+// One parallel region for the whole run: the threads part only at the barriers a step needs
+// (before the neighbour update, which reads every position, and between the pair forces and
+// their sums); everything else a thread does touches only its own block of particles.
 void Engine::run(long long steps) {
-  for (long long s = 0; s < steps; ++s) step();
-}
-
-void Engine::step() {
-  half_kick();
-  rotate_half();
-  drift();
-  rotate_half();
-  // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
-  // when the list was last built) keeps a resumed run on the same bits.
-  if (sys_.particles.size() > 64 && (sys_.step + 1) % reorder_interval == 0)
-    reorder();
-  else if (neighbors_.needs_rebuild(sys_.particles, sys_.box))
-    neighbors_.build(sys_.particles, sys_.box);
-  compute_forces();
-  half_kick();
-  sys_.time += sys_.dt;
-  ++sys_.step;
-}
-
-void Engine::half_kick() {
-  Particles& p = sys_.particles;
-  const std::size_t n = p.size();
-  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-    integrator::kick(p, sys_.field, 0.5 * sys_.dt, begin, end);
+  in_team(prepare_team(), [&](int t, int T) {
+    if (t == 0) team_ = T;
+    for (long long s = 0; s < steps; ++s) advance(t, T);
   });
+}
+
+// Thread t's part of a step: half kick, half Coriolis rotation, drift, half rotation, forces
+// at the new positions, half kick (PHYSICS.md section 3).
+void Engine::advance(int t, int T) {
+  Particles& p = sys_.particles;
+  const Block b = block_of(p.size(), t, T);
+  const double half_dt = 0.5 * sys_.dt;
+  integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
+  rotate_half(b.begin, b.end);
+  integrator::drift(p, sys_.box, sys_.dt, b.begin, b.end);
+  rotate_half(b.begin, b.end);
+  moved_[t] = neighbors_.moved(p, sys_.box, b.begin, b.end);
+#pragma omp barrier
+#pragma omp single
+  {
+    // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
+    // when the list was last built) keeps a resumed run on the same bits.
+    if (p.size() > 64 && (sys_.step + 1) % reorder_interval == 0)
+      reorder();
+    else if (std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; }))
+      neighbors_.build(p, sys_.box);
+    // Nothing later in the step reads the clock.
+    sys_.time += sys_.dt;
+    ++sys_.step;
+  }
+  pair_forces(t, b.begin, b.end);
+#pragma omp barrier
+  sum_forces(t, T, b.begin, b.end);
+  integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
 }
 
 // Half of the step's Coriolis rotation, done exactly: velocities turn about e_z by
 // rate*dt/2 and spins (dw/dt = -W x w) by half that angle. No work is done.
-void Engine::rotate_half() {
+void Engine::rotate_half(std::size_t begin, std::size_t end) {
   const double rate = sys_.field.velocity_rotation_rate();
   if (rate == 0.0) return;
   const double angle_v = 0.5 * rate * sys_.dt, angle_w = 0.25 * rate * sys_.dt;
-  const double cv = std::cos(angle_v), sv = std::sin(angle_v);
-  const double cw = std::cos(angle_w), sw = std::sin(angle_w);
-  Particles& p = sys_.particles;
-  const std::size_t n = p.size();
-  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-    integrator::rotate(p, cv, sv, cw, sw, begin, end);
-  });
+  integrator::rotate(sys_.particles, std::cos(angle_v), std::sin(angle_v), std::cos(angle_w), std::sin(angle_w),
+                     begin, end);
 }
 
-void Engine::drift() {
-  Particles& p = sys_.particles;
-  const std::size_t n = p.size();
-  for_blocks(n, thread_count(n), [&](int, std::size_t begin, std::size_t end) {
-    integrator::drift(p, sys_.box, sys_.dt, begin, end);
-  });
-}
-
-// Each thread sums the pair forces of its static block of particles into its own buffer
-// and the buffers are added in thread order: no atomics, and for a given thread count the
-// same bits every run.
-void Engine::compute_forces() {
-  Particles& p = sys_.particles;
-  const std::size_t n = p.size();
-  const int threads = thread_count(n);
-  buffers_.resize(threads);
+// Each thread sums the pair forces of its block of particles (as i) into its own buffer;
+// sum_forces then adds the buffers in thread order: no atomics, and for a given thread
+// count the same bits every run.
+void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
+  const Particles& p = sys_.particles;
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
-  for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
-    ThreadForces& b = buffers_[t];
-    b.reset(n);
-    constexpr std::size_t batch = kernel::ContactBatch::capacity;
-    for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
-      kernel::evaluate_batch(p, sys_.box, sys_.material, neighbors_.owners().data(), neighbors_.partners().data(), k,
-                             std::min(batch, offsets[end] - k), *b.batch);
-      b.add_batch(p);
-    }
-  });
-  // The threads' pair forces summed in thread order, then the walls (each particle's own,
-  // wall after wall).
-  for_blocks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
-    ThreadForces& mine = buffers_[t];
-    double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
-    const double* __restrict first = buffers_[0].sums.data();
-    for (std::size_t i = begin; i < end; ++i)
-      for (int c = 0; c < 6; ++c) sums[c][i] = first[6 * i + c];
-    for (std::size_t b = 1; b < buffers_.size(); ++b) {
-      const double* __restrict part = buffers_[b].sums.data();
-      for (std::size_t i = begin; i < end; ++i)
-        for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
-    }
-    // Fixed particles never move; their entries would only mislead.
-    for (int c = 0; c < 6; ++c)
-      for (std::size_t i = begin; i < end; ++i) sums[c][i] = p.fixed[i] ? 0.0 : sums[c][i];
-    for (const PlaneWall& w : sys_.walls) {
-      for (std::size_t i = begin; i < end; ++i) {
-        visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
-          p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
-          p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
-          if (w.is_base) mine.base -= wf.on_i;
-          ++mine.contacts;
-        });
-      }
-    }
-  });
-  base_force_ = {};
-  contact_count_ = 0;
-  for (const ThreadForces& b : buffers_) {
-    base_force_ += b.base;
-    contact_count_ += b.contacts;
+  ThreadForces& b = buffers_[t];
+  b.reset(p.size());
+  constexpr std::size_t batch = kernel::ContactBatch::capacity;
+  for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
+    kernel::evaluate_batch(p, sys_.box, sys_.material, neighbors_.owners().data(), neighbors_.partners().data(), k,
+                           std::min(batch, offsets[end] - k), *b.batch);
+    b.add_batch(p);
   }
+}
+
+// The threads' pair forces on [begin, end) summed in thread order, then the walls (each
+// particle's own, wall after wall).
+void Engine::sum_forces(int t, int T, std::size_t begin, std::size_t end) {
+  Particles& p = sys_.particles;
+  ThreadForces& mine = buffers_[t];
+  double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
+  const double* __restrict first = buffers_[0].sums.data();
+  for (std::size_t i = begin; i < end; ++i)
+    for (int c = 0; c < 6; ++c) sums[c][i] = first[6 * i + c];
+  for (int b = 1; b < T; ++b) {
+    const double* __restrict part = buffers_[b].sums.data();
+    for (std::size_t i = begin; i < end; ++i)
+      for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
+  }
+  // Fixed particles never move; their entries would only mislead.
+  for (int c = 0; c < 6; ++c)
+    for (std::size_t i = begin; i < end; ++i) sums[c][i] = p.fixed[i] ? 0.0 : sums[c][i];
+  for (const PlaneWall& w : sys_.walls) {
+    for (std::size_t i = begin; i < end; ++i) {
+      visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
+        p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
+        p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
+        if (w.is_base) mine.base -= wf.on_i;
+        ++mine.contacts;
+      });
+    }
+  }
+}
+
+Vec3 Engine::base_force() const {
+  Vec3 total{};
+  for (int t = 0; t < team_; ++t) total += buffers_[t].base;
+  return total;
+}
+
+std::size_t Engine::contact_count() const {
+  std::size_t total = 0;
+  for (int t = 0; t < team_; ++t) total += buffers_[t].contacts;
+  return total;
 }
 
 // The batch's contact forces, added in list order. The list is sorted by i and every j

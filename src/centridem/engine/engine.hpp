@@ -42,16 +42,18 @@ class Engine {
 
   // Total force (N) that the flowing particles exert on the base (fixed particles and the
   // walls marked is_base), from the last force computation.
-  Vec3 base_force() const { return base_force_; }
-  std::size_t contact_count() const { return contact_count_; }
+  Vec3 base_force() const;
+  std::size_t contact_count() const;
   // The contacts of the current state, each pair once, for stress measurements.
   std::vector<ContactSample> contacts() const;
 
  private:
-  void compute_forces();
-  void half_kick();
-  void rotate_half();
-  void drift();
+  // A step, a thread's share; the parts of a force computation; the team's size (threads).
+  void advance(int t, int T);
+  void rotate_half(std::size_t begin, std::size_t end);
+  void pair_forces(int t, std::size_t begin, std::size_t end);
+  void sum_forces(int t, int T, std::size_t begin, std::size_t end);
+  int prepare_team();
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
@@ -67,8 +69,8 @@ class Engine {
   System& sys_;
   NeighborList neighbors_;
   std::vector<ThreadForces> buffers_;
-  Vec3 base_force_{};
-  std::size_t contact_count_ = 0;
+  std::vector<char> moved_;  // per thread: a particle of its block moved beyond half the skin
+  int team_ = 1;             // threads of the last force computation
 };
 
 }  // namespace centridem

@@ -8,15 +8,11 @@
 
 namespace centridem {
 
-bool NeighborList::needs_rebuild(const Particles& p, const Box& box) const {
-  if (x0_.size() != p.size()) return true;
-  return moved_beyond(p, box, 0.25 * skin_ * skin_);
-}
-
-// Whether a moving particle is more than sqrt(limit2) from its place at the last build. No
-// early exit: the whole loop vectorises, and most steps have to look at every particle anyway.
+// No early exit: the whole loop vectorises, and most steps have to look at every particle.
 CENTRIDEM_VECTOR_CLONES
-bool NeighborList::moved_beyond(const Particles& p, const Box& box, double limit2) const {
+bool NeighborList::moved(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
+  if (x0_.size() != p.size()) return true;
+  const double limit2 = 0.25 * skin_ * skin_;
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
@@ -25,16 +21,15 @@ bool NeighborList::moved_beyond(const Particles& p, const Box& box, double limit
   const double* __restrict y0 = y0_.data();
   const double* __restrict z0 = z0_.data();
   const std::uint8_t* __restrict fixed = p.fixed.data();
-  const std::size_t n = p.size();
-  int moved = 0;
-#pragma omp simd reduction(| : moved)
-  for (std::size_t i = 0; i < n; ++i) {
+  int far = 0;
+#pragma omp simd reduction(| : far)
+  for (std::size_t i = begin; i < end; ++i) {
     const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
     const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
     const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
-    moved |= (!fixed[i] && dx * dx + dy * dy + dz * dz > limit2) ? 1 : 0;
+    far |= (!fixed[i] && dx * dx + dy * dy + dz * dz > limit2) ? 1 : 0;
   }
-  return moved != 0;
+  return far != 0;
 }
 
 double NeighborList::cutoff(const Particles& p) const {

@@ -16,7 +16,10 @@ class NeighborList {
  public:
   explicit NeighborList(double skin) : skin_(skin) {}
 
-  bool needs_rebuild(const Particles&, const Box&) const;
+  bool needs_rebuild(const Particles& p, const Box& box) const { return moved(p, box, 0, p.size()); }
+  // Whether the list is stale for particles [begin, end): built for another particle count,
+  // or one of them has moved more than half the skin since the build.
+  bool moved(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
   // The particles in cell order (z, y, x of the search grid): neighbours in space become
   // neighbours in memory, which keeps the force loop in cache.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
@@ -37,7 +40,6 @@ class NeighborList {
     std::array<int, 3> cells{};
     std::vector<std::uint32_t> cell_of, start, members;
   };
-  bool moved_beyond(const Particles&, const Box&, double limit2) const;
   double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
   void build_cells(const Particles&, const Box&, const Grid&);
   void build_all_pairs(const Particles&, const Box&);
