@@ -76,9 +76,10 @@ std::vector<std::array<double, 6>> plain_forces(const System& s) {
     for (std::size_t j = i + 1; j < p.size(); ++j) {
       if (p.fixed[i] && p.fixed[j]) continue;
       const Vec3 d = s.box.minimum_image(p.position(j) - p.position(i));
-      const double dist = norm(d), reach = p.radius[i] + p.radius[j];
-      if (dist >= reach) continue;
-      const auto c = contact::pair_force(d / dist, reach - dist, p.radius[i], p.radius[j], p.velocity(i),
+      const double reach = p.radius[i] + p.radius[j];
+      if (norm2(d) >= reach * reach) continue;
+      const contact::Normal normal = contact::unit_normal(d, norm2(d));
+      const auto c = contact::pair_force(normal.n, reach - normal.dist, p.radius[i], p.radius[j], p.velocity(i),
                                          p.velocity(j), p.spin(i), p.spin(j),
                                          contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]), s.material);
       add(i, c.on_i, c.torque_i);

@@ -39,27 +39,55 @@ struct Force {
   double normal;    // F_n, N (positive when repulsive)
 };
 
-// Force between i and j in contact with overlap xi > 0 (m); n is the unit normal from i to j.
+// The damping coefficients (N s/m) of a pair of reduced mass m_eff (kg): 2 alpha_n sqrt(k m_eff)
+// in the normal direction and 2 alpha_t sqrt(2/7) sqrt(k m_eff) in the tangential one. They
+// depend only on the pair, so the engine works them out once per neighbour-list entry.
+struct Damping {
+  double normal, tangential;
+};
+inline Damping damping(double m_eff, const Material& mat) {
+  const double sqrt_km = std::sqrt(mat.stiffness * m_eff);
+  // sqrt(2/7) = 0.534522483824848...
+  return {2.0 * mat.damping_ratio * sqrt_km, 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km};
+}
+
+// The unit normal from i to j, and the distance (m), from the separation d = x_j - x_i of
+// squared length dist2 > 0: one division, three products.
+struct Normal {
+  Vec3 n;
+  double dist;
+};
+inline Normal unit_normal(const Vec3& d, double dist2) {
+  const double dist = std::sqrt(dist2);
+  return {(1.0 / dist) * d, dist};
+}
+
+// Force between i and j in contact with overlap xi > 0 (m); n is the unit normal from i to j
+// and c the pair's damping coefficients.
 // The contact point is the middle of the overlap, shared by both bodies, so the lever arms
 // l_i = (r_i - xi/2) n and l_j = -(r_j - xi/2) n conserve angular momentum exactly.
 // A plane wall is body j with r_j = xi/2 (its lever arm vanishes), zero velocity and spin.
 inline Force pair_force(const Vec3& n, double xi, double r_i, double r_j, const Vec3& v_i, const Vec3& v_j,
-                        const Vec3& w_i, const Vec3& w_j, double m_eff, const Material& mat) {
+                        const Vec3& w_i, const Vec3& w_j, Damping c, const Material& mat) {
   const double overlap_rate = dot(v_i - v_j, n);
-  const double sqrt_km = std::sqrt(mat.stiffness * m_eff);
-  const double f_n = mat.stiffness * xi + 2.0 * mat.damping_ratio * sqrt_km * overlap_rate;
+  const double f_n = mat.stiffness * xi + c.normal * overlap_rate;
   const Vec3 l_i = (r_i - 0.5 * xi) * n;
   const Vec3 l_j = -(r_j - 0.5 * xi) * n;
   const Vec3 v_c = (v_i + cross(w_i, l_i)) - (v_j + cross(w_j, l_j));
   const Vec3 u_t = v_c - dot(v_c, n) * n;
   const double u_t_norm = norm(u_t);
-  // sqrt(2/7) = 0.534522483824848...
-  const double viscous = 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km * u_t_norm;
+  const double viscous = c.tangential * u_t_norm;
   const double magnitude = std::min(mat.friction * std::abs(f_n), viscous);
   // Without sliding (u_t = 0) the magnitude is zero; the guard on the division is a select,
   // not a branch, so that loops over many contacts vectorise.
   const Vec3 f_t = (-magnitude / (u_t_norm > 0.0 ? u_t_norm : 1.0)) * u_t;
   return {-f_n * n + f_t, cross(l_i, f_t), cross(l_j, -f_t), f_n};
+}
+
+// The same for a pair of reduced mass m_eff (kg).
+inline Force pair_force(const Vec3& n, double xi, double r_i, double r_j, const Vec3& v_i, const Vec3& v_j,
+                        const Vec3& w_i, const Vec3& w_j, double m_eff, const Material& mat) {
+  return pair_force(n, xi, r_i, r_j, v_i, v_j, w_i, w_j, damping(m_eff, mat), mat);
 }
 
 // Force of a plane wall on particle i; n_wall is the wall's unit normal pointing into the

@@ -53,9 +53,9 @@ void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_
     const double dist2 = norm2(d);
     const double reach = ri + p.radius[j];
     if (dist2 >= reach * reach) continue;
-    const double dist = std::sqrt(dist2);
-    const auto f = contact::pair_force(d / dist, reach - dist, ri, p.radius[j], vi, p.velocity(j), wi, p.spin(j),
-                                       contact::reduced_mass(inv_mi, p.inv_mass[j]), sys.material);
+    const contact::Normal normal = contact::unit_normal(d, dist2);
+    const auto f = contact::pair_force(normal.n, reach - normal.dist, ri, p.radius[j], vi, p.velocity(j), wi,
+                                       p.spin(j), contact::reduced_mass(inv_mi, p.inv_mass[j]), sys.material);
     visit(j, d, f);
   }
 }
@@ -87,8 +87,18 @@ int Engine::prepare_team() {
   return threads;
 }
 
+void Engine::rebuild_neighbors() {
+  const Particles& p = sys_.particles;
+  neighbors_.build(p, sys_.box);
+  const auto& owners = neighbors_.owners();
+  const auto& partners = neighbors_.partners();
+  pair_damping_.resize(owners.size());
+  for (std::size_t k = 0; k < owners.size(); ++k)
+    pair_damping_[k] = contact::damping(contact::reduced_mass(p.inv_mass[owners[k]], p.inv_mass[partners[k]]), sys_.material);
+}
+
 void Engine::refresh() {
-  neighbors_.build(sys_.particles, sys_.box);
+  rebuild_neighbors();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     const Block b = block_of(sys_.particles.size(), t, T);
@@ -100,7 +110,7 @@ void Engine::refresh() {
 
 void Engine::reorder() {
   sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
-  neighbors_.build(sys_.particles, sys_.box);
+  rebuild_neighbors();
 }
 
 void Engine::step() { run(1); }
@@ -111,13 +121,20 @@ void Engine::step() { run(1); }
 void Engine::run(long long steps) {
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
-    for (long long s = 0; s < steps; ++s) advance(t, T);
+    for (long long s = 0; s < steps; ++s) advance(t, T, s > 0);
   });
+  if (steps > 0) base_force_sum_ += base_force();
+}
+
+Vec3 Engine::take_base_force_sum() {
+  const Vec3 sum = base_force_sum_;
+  base_force_sum_ = {};
+  return sum;
 }
 
 // Thread t's part of a step: half kick, half Coriolis rotation, drift, half rotation, forces
 // at the new positions, half kick (PHYSICS.md section 3).
-void Engine::advance(int t, int T) {
+void Engine::advance(int t, int T, bool add_previous_base_force) {
   Particles& p = sys_.particles;
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
@@ -129,12 +146,14 @@ void Engine::advance(int t, int T) {
 #pragma omp barrier
 #pragma omp single
   {
+    // The previous step's basal force is complete here, and its buffers not yet reset.
+    if (add_previous_base_force) base_force_sum_ += base_force();
     // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
     // when the list was last built) keeps a resumed run on the same bits.
     if (p.size() > 64 && (sys_.step + 1) % reorder_interval == 0)
       reorder();
     else if (std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; }))
-      neighbors_.build(p, sys_.box);
+      rebuild_neighbors();
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;
@@ -161,12 +180,12 @@ void Engine::rotate_half(std::size_t begin, std::size_t end) {
 void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   const Particles& p = sys_.particles;
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
+  const kernel::PairList list{neighbors_.owners().data(), neighbors_.partners().data(), pair_damping_.data()};
   ThreadForces& b = buffers_[t];
   b.reset(p.size());
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
   for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
-    kernel::evaluate_batch(p, sys_.box, sys_.material, neighbors_.owners().data(), neighbors_.partners().data(), k,
-                           std::min(batch, offsets[end] - k), *b.batch);
+    kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, offsets[end] - k), *b.batch);
     b.add_batch(p);
   }
 }

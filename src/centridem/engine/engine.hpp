@@ -43,17 +43,21 @@ class Engine {
   // Total force (N) that the flowing particles exert on the base (fixed particles and the
   // walls marked is_base), from the last force computation.
   Vec3 base_force() const;
+  // The sum (N) of base_force() over the steps since the last call, and a fresh start.
+  Vec3 take_base_force_sum();
   std::size_t contact_count() const;
   // The contacts of the current state, each pair once, for stress measurements.
   std::vector<ContactSample> contacts() const;
 
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
-  void advance(int t, int T);
+  void advance(int t, int T, bool add_previous_base_force);
   void rotate_half(std::size_t begin, std::size_t end);
   void pair_forces(int t, std::size_t begin, std::size_t end);
   void sum_forces(int t, int T, std::size_t begin, std::size_t end);
   int prepare_team();
+  // Builds the neighbour list and the damping coefficients of its pairs.
+  void rebuild_neighbors();
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
@@ -68,9 +72,11 @@ class Engine {
 
   System& sys_;
   NeighborList neighbors_;
+  std::vector<contact::Damping> pair_damping_;  // per list entry
   std::vector<ThreadForces> buffers_;
   std::vector<char> moved_;  // per thread: a particle of its block moved beyond half the skin
   int team_ = 1;             // threads of the last force computation
+  Vec3 base_force_sum_{};    // N, over the steps since the last take_base_force_sum()
 };
 
 }  // namespace centridem

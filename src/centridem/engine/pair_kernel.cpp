@@ -9,15 +9,18 @@ namespace centridem::kernel {
 namespace {
 
 CENTRIDEM_VECTOR_CLONES
-void separations(const Particles& p, const Box& box, const std::uint32_t* __restrict owners,
-                 const std::uint32_t* __restrict partners, std::size_t first, std::size_t size, ContactBatch& b) {
+void separations(const Particles& p, const Box& box, const PairList& list, std::size_t first, std::size_t size,
+                 ContactBatch& b) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
   const double* __restrict radius = p.radius.data();
-  owners += first;
-  partners += first;
+  const std::uint32_t* __restrict owners = list.owners + first;
+  const std::uint32_t* __restrict partners = list.partners + first;
+  const contact::Damping* __restrict damping = list.damping + first;
+  double* __restrict damping_n = b.damping_n;
+  double* __restrict damping_t = b.damping_t;
   std::uint32_t* __restrict bi = b.i;
   std::uint32_t* __restrict bj = b.j;
   double* __restrict bx = b.dx;
@@ -40,6 +43,8 @@ void separations(const Particles& p, const Box& box, const std::uint32_t* __rest
     bz[s] = dz;
     bd2[s] = d2;
     touching[s] = d2 < reach * reach;
+    damping_n[s] = damping[s].normal;
+    damping_t[s] = damping[s].tangential;
   }
 }
 
@@ -52,7 +57,6 @@ void contact_forces(const Particles& p, const contact::Material& mat, ContactBat
   const double* __restrict wy = p.wy.data();
   const double* __restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
-  const double* __restrict inv_mass = p.inv_mass.data();
   // The batch's columns as unaliased pointers too: indexed loads from arrays inside a
   // struct reached by reference are not turned into vector gathers.
   const std::uint32_t* __restrict entry = b.entry;
@@ -62,6 +66,8 @@ void contact_forces(const Particles& p, const contact::Material& mat, ContactBat
   const double* __restrict by = b.dy;
   const double* __restrict bz = b.dz;
   const double* __restrict bd2 = b.dist2;
+  const double* __restrict damping_n = b.damping_n;
+  const double* __restrict damping_t = b.damping_t;
   double* __restrict fx = b.fx;
   double* __restrict fy = b.fy;
   double* __restrict fz = b.fz;
@@ -72,16 +78,19 @@ void contact_forces(const Particles& p, const contact::Material& mat, ContactBat
   double* __restrict tjy = b.tjy;
   double* __restrict tjz = b.tjz;
   const std::size_t n = b.count;
+  // (A named struct local in this loop would be given a per-lane copy in memory by `omp
+  // simd`, which stops the vectorisation: the Damping is passed as a temporary.)
 #pragma omp simd
   for (std::size_t c = 0; c < n; ++c) {
     const std::uint32_t s = entry[c];
     const std::uint32_t i = bi[s], j = bj[s];
-    const double dist = std::sqrt(bd2[s]);
-    const Vec3 normal = Vec3{bx[s], by[s], bz[s]} / dist;
+    const Vec3 d{bx[s], by[s], bz[s]};
+    const double d2 = bd2[s];
+    const contact::Normal normal = contact::unit_normal(d, d2);
     const double ri = radius[i], rj = radius[j];
-    const contact::Force f = contact::pair_force(normal, (ri + rj) - dist, ri, rj, {vx[i], vy[i], vz[i]},
+    const contact::Force f = contact::pair_force(normal.n, (ri + rj) - normal.dist, ri, rj, {vx[i], vy[i], vz[i]},
                                                  {vx[j], vy[j], vz[j]}, {wx[i], wy[i], wz[i]}, {wx[j], wy[j], wz[j]},
-                                                 contact::reduced_mass(inv_mass[i], inv_mass[j]), mat);
+                                                 contact::Damping{damping_n[s], damping_t[s]}, mat);
     fx[c] = f.on_i.x;
     fy[c] = f.on_i.y;
     fz[c] = f.on_i.z;
@@ -96,9 +105,9 @@ void contact_forces(const Particles& p, const contact::Material& mat, ContactBat
 
 }  // namespace
 
-void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const std::uint32_t* owners,
-                    const std::uint32_t* partners, std::size_t first, std::size_t size, ContactBatch& b) {
-  separations(p, box, owners, partners, first, size, b);
+void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
+                    std::size_t first, std::size_t size, ContactBatch& b) {
+  separations(p, box, list, first, size, b);
   // Every entry is written to the next free slot; only those in contact advance it.
   std::size_t m = 0;
   for (std::size_t s = 0; s < size; ++s) {

@@ -20,6 +20,7 @@ struct ContactBatch {
   // Per entry of the batch: the pair, x_j - x_i (minimum image, m), and whether it touches.
   alignas(64) std::uint32_t i[capacity], j[capacity];
   alignas(64) double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
+  alignas(64) double damping_n[capacity], damping_t[capacity];  // the pair's contact::Damping
   alignas(64) std::uint8_t touching[capacity];
   // Per contact: its entry, the force on i (on j the opposite, N), torques on i and j (N m).
   std::size_t count = 0;
@@ -29,9 +30,17 @@ struct ContactBatch {
   alignas(64) double tjx[capacity], tjy[capacity], tjz[capacity];
 };
 
-// Fills the batch with the list entries [first, first + size) (size <= capacity) of the
-// pairs (owners[k], partners[k]), finds the contacts among them and evaluates their forces.
-void evaluate_batch(const Particles&, const Box&, const contact::Material&, const std::uint32_t* owners,
-                    const std::uint32_t* partners, std::size_t first, std::size_t size, ContactBatch&);
+// The neighbour list as the kernel reads it: entry k is the pair (owners[k], partners[k])
+// with damping coefficients damping[k].
+struct PairList {
+  const std::uint32_t* owners;
+  const std::uint32_t* partners;
+  const contact::Damping* damping;
+};
+
+// Fills the batch with the list entries [first, first + size) (size <= capacity), finds the
+// contacts among them and evaluates their forces.
+void evaluate_batch(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
+                    std::size_t size, ContactBatch&);
 
 }  // namespace centridem::kernel

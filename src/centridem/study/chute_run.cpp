@@ -269,6 +269,20 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   auto maybe_snapshot = [&] {
     if (snapshots && (s.step - flow_start) % snapshot_steps == 0) opt.snapshot(s);
   };
+  // Runs `steps` steps in as few engine calls as the snapshots allow (the engine's threads
+  // stay together within a call) and returns the sum of the basal force over them.
+  auto advance = [&](long long steps) {
+    Vec3 force{};
+    while (steps > 0) {
+      long long chunk = steps;
+      if (snapshots) chunk = std::min(chunk, snapshot_steps - (s.step - flow_start) % snapshot_steps);
+      engine.run(chunk);
+      force += engine.take_base_force_sum();
+      steps -= chunk;
+      maybe_snapshot();
+    }
+    return force;
+  };
   auto last_checkpoint = Clock::now();
   auto checkpoint_now = [&] {
     if (!checkpoints) return;
@@ -283,10 +297,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double wait_limit = c.run.steady == "fixed" ? c.run.steady_time : c.run.max_flow_time;
   const bool resumed_in_measurement = opt.resume && flow.done;
   while (!flow.done && s.time < wait_limit - 0.5 * s.dt) {
-    for (long long k = 0; k < sample_steps; ++k) {
-      engine.step();
-      maybe_snapshot();
-    }
+    advance(sample_steps);
     flow.h = snapshot_flow_height(c, s).h;
     const double u = sample_row();
     report("flow", s.time, wait_limit, u, r.timeseries.back().kinetic_energy);
@@ -330,15 +341,21 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   std::vector<measure::ProfileAccumulator> block_profiles(error_blocks, measure::ProfileAccumulator(grid_of(c, s)));
   std::vector<Vec3> block_force(error_blocks);
   std::vector<long long> block_steps(error_blocks, 0);
-  for (long long k = 1; k <= measure_steps; ++k) {
-    if (k % sample_steps == 0 && opt.stop_requested && opt.stop_requested())
+  // From event to event: a sample row and stop check every sample_steps, a profile
+  // snapshot every snapshot_every, the last step of each error block (block b holds the
+  // steps k with (k - 1) * error_blocks / measure_steps = b).
+  auto next_multiple = [](long long k, long long m) { return (k / m + 1) * m; };
+  for (long long k = 0; k < measure_steps;) {
+    const auto block = static_cast<std::size_t>(k * error_blocks / measure_steps);
+    const long long block_end = (static_cast<long long>(block + 1) * measure_steps - 1) / error_blocks + 1;
+    const long long next = std::min({measure_steps, block_end, next_multiple(k, sample_steps), next_multiple(k, snapshot_every)});
+    if (next % sample_steps == 0 && opt.stop_requested && opt.stop_requested())
       throw Interrupted("interrupted during the measurement; the checkpoint at its start is kept");
-    engine.step();
-    maybe_snapshot();
-    force_sum += engine.base_force();
-    const auto block = static_cast<std::size_t>((k - 1) * error_blocks / measure_steps);
-    block_force[block] += engine.base_force();
-    ++block_steps[block];
+    const Vec3 force = advance(next - k);
+    force_sum += force;
+    block_force[block] += force;
+    block_steps[block] += next - k;
+    k = next;
     if (k % snapshot_every == 0) {
       const auto contacts = contact_records(engine);
       acc.add_snapshot(view_of(s.particles), contacts);
