@@ -24,6 +24,11 @@ using namespace centridem;
 
 namespace {
 
+// Summary keys that time the run: the only ones allowed to differ between equal runs.
+const char* const timing_keys[] = {"wall_time", "particle_steps_per_second", "loop_time",
+                                   "loop_particle_steps_per_second"};
+
+
 const fs::path source_dir = CENTRIDEM_SOURCE_DIR;
 
 std::string read_text(const fs::path& p) {
@@ -468,7 +473,7 @@ TEST(SweepRun, ResumeSkipsFinishedCasesAndRerunsABrokenOne) {
   auto resumed = nlohmann::json::parse(read_text(out / "ng_N5/summary.json"));
   auto original = nlohmann::json::parse(kept);
   for (auto* j : {&resumed, &original})
-    for (const char* k : {"wall_time", "particle_steps_per_second"}) j->erase(k);
+    for (const char* k : timing_keys) j->erase(k);
   EXPECT_EQ(resumed, original);
   fs::remove_all(dir);
 }
@@ -505,7 +510,7 @@ TEST(SweepMpi, SameResultsAsTheLocalPool) {
     EXPECT_EQ(local[r].at("status"), "ok");
     EXPECT_EQ(local[r].size(), mpi[r].size());
     for (const auto& [k, v] : local[r])
-      if (k != "wall_time" && k != "particle_steps_per_second") {
+      if (std::find(std::begin(timing_keys), std::end(timing_keys), k) == std::end(timing_keys)) {
         EXPECT_EQ(mpi[r].at(k), v) << local[r].at("case") << " " << k;
       }
   }

@@ -60,15 +60,23 @@ void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_
   }
 }
 
-// Wall w, if it touches particle i: visit(branch, force).
 template <class Visit>
-void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Visit&& visit) {
+[[gnu::noinline]] void visit_touching_wall(const System& sys, const PlaneWall& w, std::size_t i, double gap,
+                                           Visit& visit) {
   const Particles& p = sys.particles;
-  if (p.fixed[i]) return;
-  const double gap = dot(p.position(i) - w.point, w.normal);
-  if (gap >= p.radius[i]) return;
   const auto f = contact::wall_force(w.normal, gap, p.radius[i], p.velocity(i), p.spin(i), p.mass[i], sys.wall_material);
   visit(-2.0 * gap * w.normal, f);
+}
+
+// Wall w, if it touches particle i (gap below the radius): visit(branch, force). The test
+// is inlined into the loops over particles, the rare contact is not.
+template <class Visit>
+inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Visit&& visit) {
+  const Particles& p = sys.particles;
+  const double gap = dot(p.position(i) - w.point, w.normal);
+  if (gap >= p.radius[i] || p.fixed[i]) [[likely]]
+    return;
+  visit_touching_wall(sys, w, i, gap, visit);
 }
 
 }  // namespace

@@ -111,12 +111,15 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["steps"] = r.steps;
   j["wall_time"] = r.wall_time;
   j["particle_steps_per_second"] = r.particle_steps_per_second;
+  j["loop_time"] = r.loop_time;
+  j["loop_particle_steps_per_second"] = r.loop_particle_steps_per_second;
   j["fits"] = nlohmann::json::array({fit_json(r.bagnold_fit)});
   for (const auto& f : r.coriolis_fits) j["fits"].push_back(fit_json(f));
   j["units"] = {{"surface_velocity", "m/s"}, {"surface_velocity_fit", "m/s"}, {"mean_velocity", "m/s"},
                 {"u_star", "m/s"}, {"steady_time", "s"}, {"flow_time", "s"}, {"settle_time", "s"},
                 {"omega", "rad/s"}, {"R", "m"}, {"basal_force", "N"}, {"flowing_mass", "kg"}, {"dt", "s"},
                 {"wall_time", "s"}, {"particle_steps_per_second", "1/s"},
+                {"loop_time", "s"}, {"loop_particle_steps_per_second", "1/s"},
                 {"flow_height_d", "d"}, {"H0_d", "d"}};
   j["case_toml"] = case_to_toml(c);
   return j;

@@ -276,7 +276,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     while (steps > 0) {
       long long chunk = steps;
       if (snapshots) chunk = std::min(chunk, snapshot_steps - (s.step - flow_start) % snapshot_steps);
+      const auto t0 = Clock::now();
       engine.run(chunk);
+      r.loop_time += std::chrono::duration<double>(Clock::now() - t0).count();
       force += engine.take_base_force_sum();
       steps -= chunk;
       maybe_snapshot();
@@ -417,7 +419,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.headline_fit = r.coriolis_fits.front();
   }
   r.wall_time = std::chrono::duration<double>(Clock::now() - t_start).count();
-  r.particle_steps_per_second = static_cast<double>(s.step - first_step) * static_cast<double>(r.flowing_particles) / r.wall_time;
+  const double particle_steps = static_cast<double>(s.step - first_step) * static_cast<double>(r.flowing_particles);
+  r.particle_steps_per_second = particle_steps / r.wall_time;
+  r.loop_particle_steps_per_second = r.loop_time > 0 ? particle_steps / r.loop_time : 0.0;
   return r;
 }
 

@@ -56,6 +56,9 @@ struct ChuteResult {
   double contacts_per_particle = 0;
   long long flowing_particles = 0, steps = 0;
   double wall_time = 0, particle_steps_per_second = 0;
+  // The same figure counting only the time inside the engine's step loop (flow and
+  // measurement): what a side-by-side with another code's loop time compares.
+  double loop_time = 0, loop_particle_steps_per_second = 0;
   double dt = 0;
   std::vector<TimeseriesRow> timeseries;
 };
