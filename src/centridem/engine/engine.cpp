@@ -95,30 +95,35 @@ int Engine::prepare_team() {
   return threads;
 }
 
-void Engine::rebuild_neighbors() {
+// Collective over the team, like NeighborList::build: each thread works out the damping
+// coefficients of its own block's entries, the only ones its pair_forces reads.
+void Engine::rebuild_neighbors(int t, int T) {
   const Particles& p = sys_.particles;
-  neighbors_.build(p, sys_.box);
+  neighbors_.build(p, sys_.box, t, T);
+#pragma omp single
+  pair_damping_.resize(neighbors_.owners().size());
   const auto& owners = neighbors_.owners();
   const auto& partners = neighbors_.partners();
-  pair_damping_.resize(owners.size());
-  for (std::size_t k = 0; k < owners.size(); ++k)
+  const auto& offsets = neighbors_.offsets();
+  const Block b = block_of(p.size(), t, T);
+  for (std::size_t k = offsets[b.begin]; k < offsets[b.end]; ++k)
     pair_damping_[k] = contact::damping(contact::reduced_mass(p.inv_mass[owners[k]], p.inv_mass[partners[k]]), sys_.material);
 }
 
 void Engine::refresh() {
-  rebuild_neighbors();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
+    rebuild_neighbors(t, T);
     const Block b = block_of(sys_.particles.size(), t, T);
     pair_forces(t, b.begin, b.end);
 #pragma omp barrier
-    sum_forces(t, T, b.begin, b.end);
+    sum_forces(t, b.begin, b.end);
   });
 }
 
 void Engine::reorder() {
   sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
-  rebuild_neighbors();
+  rebuild_neighbors(0, 1);
 }
 
 void Engine::step() { run(1); }
@@ -158,17 +163,17 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     if (add_previous_base_force) base_force_sum_ += base_force();
     // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
     // when the list was last built) keeps a resumed run on the same bits.
-    if (p.size() > 64 && (sys_.step + 1) % reorder_interval == 0)
-      reorder();
-    else if (std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; }))
-      rebuild_neighbors();
+    const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
+    if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
+    rebuild_now_ = reorder_now || std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; });
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;
   }
+  if (rebuild_now_) rebuild_neighbors(t, T);
   pair_forces(t, b.begin, b.end);
 #pragma omp barrier
-  sum_forces(t, T, b.begin, b.end);
+  sum_forces(t, b.begin, b.end);
   integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
 }
 
@@ -190,7 +195,7 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
   const kernel::PairList list{neighbors_.owners().data(), neighbors_.partners().data(), pair_damping_.data()};
   ThreadForces& b = buffers_[t];
-  b.reset(p.size());
+  b.reset(p.size(), begin);
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
   for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
     kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, offsets[end] - k), *b.batch);
@@ -200,14 +205,16 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
 
 // The threads' pair forces on [begin, end) summed in thread order, then the walls (each
 // particle's own, wall after wall).
-void Engine::sum_forces(int t, int T, std::size_t begin, std::size_t end) {
+void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   Particles& p = sys_.particles;
   ThreadForces& mine = buffers_[t];
   double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
   const double* __restrict first = buffers_[0].sums.data();
   for (std::size_t i = begin; i < end; ++i)
     for (int c = 0; c < 6; ++c) sums[c][i] = first[6 * i + c];
-  for (int b = 1; b < T; ++b) {
+  // Thread b only adds to particles from its own block on (every partner j exceeds its i),
+  // so the blocks of threads b > t have nothing for this one.
+  for (int b = 1; b <= t; ++b) {
     const double* __restrict part = buffers_[b].sums.data();
     for (std::size_t i = begin; i < end; ++i)
       for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
@@ -266,8 +273,9 @@ void Engine::ThreadForces::add_batch(const Particles& p) {
   contacts += c.count;
 }
 
-void Engine::ThreadForces::reset(std::size_t n) {
-  sums.assign(6 * n, 0.0);
+void Engine::ThreadForces::reset(std::size_t n, std::size_t begin) {
+  sums.resize(6 * n);
+  std::fill(sums.begin() + static_cast<std::ptrdiff_t>(6 * begin), sums.end(), 0.0);
   base = {};
   contacts = 0;
 }

@@ -54,10 +54,11 @@ class Engine {
   void advance(int t, int T, bool add_previous_base_force);
   void rotate_half(std::size_t begin, std::size_t end);
   void pair_forces(int t, std::size_t begin, std::size_t end);
-  void sum_forces(int t, int T, std::size_t begin, std::size_t end);
+  void sum_forces(int t, std::size_t begin, std::size_t end);
   int prepare_team();
-  // Builds the neighbour list and the damping coefficients of its pairs.
-  void rebuild_neighbors();
+  // Builds the neighbour list and the damping coefficients of its pairs; called by every
+  // thread t of the team of T.
+  void rebuild_neighbors(int t, int T);
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
@@ -66,7 +67,7 @@ class Engine {
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
-    void reset(std::size_t n);
+    void reset(std::size_t n, std::size_t begin);  // zeroes the sums from particle `begin` on
     void add_batch(const Particles&);
   };
 
@@ -76,6 +77,7 @@ class Engine {
   std::vector<ThreadForces> buffers_;
   std::vector<char> moved_;  // per thread: a particle of its block moved beyond half the skin
   int team_ = 1;             // threads of the last force computation
+  bool rebuild_now_ = false;  // this step's decision, shared by the team
   Vec3 base_force_sum_{};    // N, over the steps since the last take_base_force_sum()
 };
 

@@ -37,44 +37,51 @@ double NeighborList::cutoff(const Particles& p) const {
   return 2.0 * r_max + skin_;
 }
 
-void NeighborList::build(const Particles& p, const Box& box) {
-  const double reach = cutoff(p);
-  const Vec3 L = box.length();
-  // A periodic direction needs at least three cells, or the 27-cell stencil would visit
-  // the same neighbour cell twice; such small boxes fall back to the all-pairs search.
-  bool cells_ok = true;
-  for (int d = 0; d < 3; ++d) {
-    const double len = d == 0 ? L.x : d == 1 ? L.y : L.z;
-    if (box.periodic[d] && std::floor(len / reach) < 3) cells_ok = false;
-  }
-  if (cells_ok && p.size() > 64) {
-    build_cells(p, box, Grid(p, box, reach));
-  } else {
-    build_all_pairs(p, box);
-  }
-  owners_.resize(partners_.size());
-  for (std::size_t i = 0; i + 1 < offsets_.size(); ++i)
-    std::fill(owners_.begin() + offsets_[i], owners_.begin() + offsets_[i + 1], static_cast<std::uint32_t>(i));
-  x0_ = p.x;
-  y0_ = p.y;
-  z0_ = p.z;
-  ++builds_;
-}
-
-void NeighborList::build_all_pairs(const Particles& p, const Box& box) {
+void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
   const std::size_t n = p.size();
-  offsets_.assign(n + 1, 0);
-  partners_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    offsets_[i] = static_cast<std::uint32_t>(partners_.size());
-    for (std::size_t j = i + 1; j < n; ++j) {
-      if (p.fixed[i] && p.fixed[j]) continue;
-      const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
-      const double reach = p.radius[i] + p.radius[j] + skin_;
-      if (norm2(d) < reach * reach) partners_.push_back(static_cast<std::uint32_t>(j));
+#pragma omp single
+  {
+    const double reach = cutoff(p);
+    const Vec3 L = box.length();
+    // A periodic direction needs at least three cells, or the 27-cell stencil would visit
+    // the same neighbour cell twice; such small boxes fall back to the all-pairs search.
+    bool cells_ok = n > 64;
+    for (int d = 0; d < 3; ++d) {
+      const double len = d == 0 ? L.x : d == 1 ? L.y : L.z;
+      if (box.periodic[d] && std::floor(len / reach) < 3) cells_ok = false;
     }
+    grid_.reset();
+    if (cells_ok) grid_.emplace(p, box, reach);
+    offsets_.assign(n + 1, 0);
+    found_.resize(static_cast<std::size_t>(T));
   }
-  offsets_[n] = static_cast<std::uint32_t>(partners_.size());
+  const std::size_t begin = n * t / T, end = n * (t + 1) / T;
+  std::vector<std::uint32_t>& mine = found_[t];
+  mine.clear();
+  for (std::size_t i = begin; i < end; ++i) {
+    const std::size_t before = mine.size();
+    find_partners(p, box, i, mine);
+    offsets_[i + 1] = static_cast<std::uint32_t>(mine.size() - before);
+  }
+#pragma omp barrier
+#pragma omp single
+  {
+    for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] += offsets_[i];
+    partners_.resize(offsets_[n]);
+    owners_.resize(offsets_[n]);
+    x0_.resize(n);
+    y0_.resize(n);
+    z0_.resize(n);
+    ++builds_;
+  }
+  std::copy(mine.begin(), mine.end(), partners_.begin() + offsets_[begin]);
+  for (std::size_t i = begin; i < end; ++i) {
+    std::fill(owners_.begin() + offsets_[i], owners_.begin() + offsets_[i + 1], static_cast<std::uint32_t>(i));
+    x0_[i] = p.x[i];
+    y0_[i] = p.y[i];
+    z0_[i] = p.z[i];
+  }
+#pragma omp barrier
 }
 
 std::vector<std::uint32_t> NeighborList::spatial_order(const Particles& p, const Box& box) const {
@@ -112,47 +119,41 @@ NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
   for (std::size_t i = 0; i < n; ++i) members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
 }
 
-void NeighborList::build_cells(const Particles& p, const Box& box, const Grid& grid) {
-  const std::size_t n = p.size();
-  const auto& cells = grid.cells;
-  const auto& cell_of = grid.cell_of;
-  const auto& cell_start = grid.start;
-  const auto& cell_members = grid.members;
-  offsets_.assign(n + 1, 0);
-  partners_.clear();
-  std::vector<std::uint32_t> found;
-  for (std::size_t i = 0; i < n; ++i) {
-    offsets_[i] = static_cast<std::uint32_t>(partners_.size());
-    const std::uint32_t c = cell_of[i];
-    const int cx = static_cast<int>(c % cells[0]);
-    const int cy = static_cast<int>((c / cells[0]) % cells[1]);
-    const int cz = static_cast<int>(c / (static_cast<std::size_t>(cells[0]) * cells[1]));
-    found.clear();
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          std::array<int, 3> nc{cx + dx, cy + dy, cz + dz};
-          bool inside = true;
-          for (int d = 0; d < 3; ++d) {
-            if (nc[d] >= 0 && nc[d] < cells[d]) continue;
-            if (box.periodic[d]) nc[d] = (nc[d] + cells[d]) % cells[d];
-            else inside = false;
-          }
-          if (!inside) continue;
-          const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
-          for (std::uint32_t k = cell_start[nb]; k < cell_start[nb + 1]; ++k) {
-            const std::uint32_t j = cell_members[k];
-            if (j <= i || (p.fixed[i] && p.fixed[j])) continue;
-            const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
-            const double reach = p.radius[i] + p.radius[j] + skin_;
-            if (norm2(d) < reach * reach) found.push_back(j);
-          }
-        }
-    // Sorted partners make the force summation order independent of the cell layout.
-    std::sort(found.begin(), found.end());
-    partners_.insert(partners_.end(), found.begin(), found.end());
+void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t i,
+                                 std::vector<std::uint32_t>& out) const {
+  const std::size_t first = out.size();
+  auto consider = [&](std::uint32_t j) {
+    if (j <= i || (p.fixed[i] && p.fixed[j])) return;
+    const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
+    const double reach = p.radius[i] + p.radius[j] + skin_;
+    if (norm2(d) < reach * reach) out.push_back(j);
+  };
+  if (!grid_) {
+    for (std::size_t j = i + 1; j < p.size(); ++j) consider(static_cast<std::uint32_t>(j));
+    return;
   }
-  offsets_[n] = static_cast<std::uint32_t>(partners_.size());
+  const Grid& grid = *grid_;
+  const auto& cells = grid.cells;
+  const std::uint32_t c = grid.cell_of[i];
+  const int cx = static_cast<int>(c % cells[0]);
+  const int cy = static_cast<int>((c / cells[0]) % cells[1]);
+  const int cz = static_cast<int>(c / (static_cast<std::size_t>(cells[0]) * cells[1]));
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        std::array<int, 3> nc{cx + dx, cy + dy, cz + dz};
+        bool inside = true;
+        for (int d = 0; d < 3; ++d) {
+          if (nc[d] >= 0 && nc[d] < cells[d]) continue;
+          if (box.periodic[d]) nc[d] = (nc[d] + cells[d]) % cells[d];
+          else inside = false;
+        }
+        if (!inside) continue;
+        const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
+        for (std::uint32_t k = grid.start[nb]; k < grid.start[nb + 1]; ++k) consider(grid.members[k]);
+      }
+  // Sorted partners make the force summation order independent of the cell layout.
+  std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
 }
 
 }  // namespace centridem

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "centridem/core/box.hpp"
@@ -23,7 +24,10 @@ class NeighborList {
   // The particles in cell order (z, y, x of the search grid): neighbours in space become
   // neighbours in memory, which keeps the force loop in cache.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
-  void build(const Particles&, const Box&);
+  // Builds the list. Called by every thread t of an OpenMP team of T (or by one caller with
+  // the defaults), each searching the partners of its block of particles; it synchronises
+  // the team with barriers, and the result does not depend on T.
+  void build(const Particles&, const Box&, int t = 0, int T = 1);
 
   double skin() const { return skin_; }
   std::size_t builds() const { return builds_; }
@@ -41,12 +45,17 @@ class NeighborList {
     std::vector<std::uint32_t> cell_of, start, members;
   };
   double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
-  void build_cells(const Particles&, const Box&, const Grid&);
-  void build_all_pairs(const Particles&, const Box&);
+  // Appends the partners j > i of particle i, in increasing order, to `out`: from the grid
+  // when there is one, else from all particles.
+  void find_partners(const Particles&, const Box&, std::size_t i, std::vector<std::uint32_t>& out) const;
 
   double skin_;
   std::size_t builds_ = 0;
   std::vector<std::uint32_t> offsets_, partners_, owners_;
+  // Scratch of a build: the search grid (none for the all-pairs search of small boxes) and
+  // each thread's partners, in its block's order.
+  std::optional<Grid> grid_;
+  std::vector<std::vector<std::uint32_t>> found_;
   std::vector<double> x0_, y0_, z0_;  // positions at the last build
 };
 
