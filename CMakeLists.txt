@@ -13,6 +13,17 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 option(CENTRIDEM_NATIVE "Tune for this machine's CPU (-march=native); off for portable builds" OFF)
 option(CENTRIDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CENTRIDEM_BUILD_BENCH "Build the Google Benchmark targets" ON)
+# The hardening build of `make test` (clang): everything under AddressSanitizer and
+# UndefinedBehaviorSanitizer, any undefined behaviour fatal; with CENTRIDEM_FUZZ also the
+# libFuzzer targets in fuzz/ (the library gets libFuzzer's coverage instrumentation).
+option(CENTRIDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CENTRIDEM_FUZZ "Build the libFuzzer targets (clang, with CENTRIDEM_SANITIZE)" OFF)
+if(CENTRIDEM_SANITIZE)
+  set(CENTRIDEM_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # Instrumented code defeats some `omp simd` loops; clang would warn about each.
+  add_compile_options(${CENTRIDEM_SANITIZER_FLAGS} -Wno-pass-failed)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -70,5 +81,18 @@ if(CENTRIDEM_BUILD_BENCH)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE centridem_lib benchmark::benchmark)
+  endforeach()
+endif()
+
+if(CENTRIDEM_FUZZ)
+  # libFuzzer's coverage feedback from the parser itself; the rest of the library (and the
+  # tests that share this build) stay free of its cost.
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/centridem/io/case.cpp PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  file(GLOB CENTRIDEM_FUZZERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/fuzz/*.cpp)
+  foreach(src ${CENTRIDEM_FUZZERS})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE centridem_lib)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()

@@ -349,7 +349,9 @@ TEST(DesignInputs, BadFlagsNameTheFlag) {
       {[](DesignSpec& s) { s.results = flag(fs::path("/nonexistent/results.csv"), "--results"); },
        {"--results", "/nonexistent/results.csv", "does not exist"}},
   };
-  for (const auto& [change, parts] : cases) {
+  for (const auto& entry : cases) {
+    const auto& change = entry.first;
+    const auto& parts = entry.second;
     const std::string msg = error_of([&] { beam_with(change); });
     ASSERT_FALSE(msg.empty()) << "accepted; expected an error mentioning " << parts.front();
     for (const char* p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' missing from: " << msg;

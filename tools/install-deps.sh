@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin
   python3-matplotlib python3-numpy
+  clang libclang-rt-14-dev libomp-dev
 )
 
 missing=()

@@ -24,7 +24,7 @@ struct Arrays {
 };
 
 template <bool rotating>
-CENTRIDEM_VECTOR_CLONES void kick_loop(const Arrays a, const Field& f, double h, std::size_t begin, std::size_t end) {
+inline void kick_loop(const Arrays a, const Field& f, double h, std::size_t begin, std::size_t end) {
   for (std::size_t i = begin; i < end; ++i) {
     const double hi = a.fixed[i] ? 0.0 : h;
     const Vec3 acc = rotating ? f.acceleration(Vec3{a.x[i], a.y[i], a.z[i]}) : f.uniform + f.g_extra;
@@ -37,13 +37,23 @@ CENTRIDEM_VECTOR_CLONES void kick_loop(const Arrays a, const Field& f, double h,
   }
 }
 
+// (Function templates cannot be multiversioned, so the clones are these two.)
+CENTRIDEM_VECTOR_CLONES void kick_uniform(const Arrays a, const Field& f, double h, std::size_t begin,
+                                          std::size_t end) {
+  kick_loop<false>(a, f, h, begin, end);
+}
+CENTRIDEM_VECTOR_CLONES void kick_rotating(const Arrays a, const Field& f, double h, std::size_t begin,
+                                           std::size_t end) {
+  kick_loop<true>(a, f, h, begin, end);
+}
+
 }  // namespace
 
 void kick(Particles& p, const Field& f, double h, std::size_t begin, std::size_t end) {
   if (f.rotating())
-    kick_loop<true>(Arrays(p), f, h, begin, end);
+    kick_rotating(Arrays(p), f, h, begin, end);
   else
-    kick_loop<false>(Arrays(p), f, h, begin, end);
+    kick_uniform(Arrays(p), f, h, begin, end);
 }
 
 CENTRIDEM_VECTOR_CLONES void rotate(Particles& p, double cv, double sv, double cw, double sw, std::size_t begin, std::size_t end) {

@@ -8,18 +8,18 @@
 
 namespace centridem {
 
-// No early exit: the whole loop vectorises, and most steps have to look at every particle.
+namespace {
+
+// Whether a particle of [begin, end) that is not fixed is farther than sqrt(limit2) from its
+// place (x0, y0, z0) at the last build. No early exit: the whole loop vectorises, and most
+// steps have to look at every particle anyway.
 CENTRIDEM_VECTOR_CLONES
-bool NeighborList::moved(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
-  if (x0_.size() != p.size()) return true;
-  const double limit2 = 0.25 * skin_ * skin_;
+bool any_moved_beyond(const Particles& p, const Box& box, const double* __restrict x0, const double* __restrict y0,
+                      const double* __restrict z0, double limit2, std::size_t begin, std::size_t end) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
-  const double* __restrict x0 = x0_.data();
-  const double* __restrict y0 = y0_.data();
-  const double* __restrict z0 = z0_.data();
   const std::uint8_t* __restrict fixed = p.fixed.data();
   int far = 0;
 #pragma omp simd reduction(| : far)
@@ -30,6 +30,13 @@ bool NeighborList::moved(const Particles& p, const Box& box, std::size_t begin, 
     far |= (!fixed[i] && dx * dx + dy * dy + dz * dz > limit2) ? 1 : 0;
   }
   return far != 0;
+}
+
+}  // namespace
+
+bool NeighborList::moved(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
+  if (x0_.size() != p.size()) return true;
+  return any_moved_beyond(p, box, x0_.data(), y0_.data(), z0_.data(), 0.25 * skin_ * skin_, begin, end);
 }
 
 double NeighborList::cutoff(const Particles& p) const {

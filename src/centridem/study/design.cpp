@@ -149,8 +149,10 @@ DesignSpec parse_design_toml(const std::string& text, const std::string& source,
     throw io::CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, where.line, where.column, e.description()));
   }
   DesignSpec s;
-  for (const auto& [name, node] : root) {
-    const std::string key(name.str());
+  for (const auto& entry : root) {
+    // (Named, not a structured binding: clang 14 cannot capture those in the lambdas below.)
+    const toml::node& node = entry.second;
+    const std::string key(entry.first.str());
     const std::string origin = fmt::format("{}: {}", source, key);
     const auto type_error = [&](const char* expected) {
       fail(origin, fmt::format("expected {}, got a value of type {}", expected, type_of(node)));
