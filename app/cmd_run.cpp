@@ -64,7 +64,7 @@ std::atomic<bool> stop_signal{false};
 extern "C" void on_stop_signal(int) { stop_signal = true; }
 
 int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path out, bool force,
-            const fs::path& resume_dir, double checkpoint_interval) {
+            const fs::path& resume_dir, double checkpoint_interval, double checkpoint_every) {
   const bool resume = !resume_dir.empty();
   if (resume) {
     // The case as it was run, written at the start: overrides were applied then.
@@ -97,6 +97,7 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   opt.final_state = out / "state.bin";
   opt.checkpoint = out / "checkpoint.bin";
   opt.checkpoint_wall_interval = checkpoint_interval;
+  opt.checkpoint_time_interval = checkpoint_every;
   opt.resume = resume;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -145,7 +146,7 @@ Action add_run_command(CLI::App& cli) {
     fs::path case_file, out = "runs/out", resume;
     std::vector<std::string> sets;
     bool force = false;
-    double checkpoint_interval = 600;
+    double checkpoint_interval = 600, checkpoint_every = 0;
   };
   auto o = std::make_shared<Options>();
   auto* run = cli.add_subcommand("run", "run a chute case");
@@ -155,10 +156,14 @@ Action add_run_command(CLI::App& cli) {
   run->add_flag("--force", o->force, "overwrite the results in a non-empty output folder");
   run->add_option("--resume", o->resume, "continue the interrupted run in this folder from its checkpoint")
       ->check(CLI::ExistingDirectory);
-  run->add_option("--checkpoint-interval", o->checkpoint_interval, "wall seconds between checkpoints during the flow")
+  run->add_option("--checkpoint-interval", o->checkpoint_interval, "wall seconds between checkpoints (default 600)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--checkpoint-every", o->checkpoint_every,
+                  "also a checkpoint every this many seconds of simulated time (default: off)")
       ->check(CLI::PositiveNumber);
   return [o, run]() -> int {
-    return *run ? cmd_run(o->case_file, o->sets, o->out, o->force, o->resume, o->checkpoint_interval) : -1;
+    return *run ? cmd_run(o->case_file, o->sets, o->out, o->force, o->resume, o->checkpoint_interval,
+                          o->checkpoint_every) : -1;
   };
 }
 

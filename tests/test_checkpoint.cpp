@@ -1,19 +1,25 @@
 // Checkpoints: an interrupted run resumed from its checkpoint ends bit for bit where an
-// uninterrupted one does; damaged checkpoints are refused and the previous one is used.
+// uninterrupted one does; damaged checkpoints are refused and the previous one is used; a
+// full disk leaves result files and checkpoints as they were and says so.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
+#include <set>
 #include <thread>
 
 #include "centridem/io/binary.hpp"
 #include "centridem/io/case.hpp"
+#include "centridem/io/outputs.hpp"
 #include "centridem/scenario/chute.hpp"
 #include "centridem/study/chute_run.hpp"
 
@@ -68,31 +74,169 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
+// While alive, writes past `bytes` fail as on a full disk (EFBIG rather than ENOSPC, with
+// no special file system needed); SIGXFSZ, which would end the process, is ignored.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &saved_);
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = saved_;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit saved_{};
+  void (*previous_handler_)(int) = nullptr;
+};
+
+// Runs f, which must throw std::runtime_error; returns its message.
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return {};
+}
+
 }  // namespace
 
-TEST(Checkpoint, InterruptedRunResumesBitForBit) {
-  const io::Case c = tiny_case();
-  const auto dir = fresh_dir("centridem-test-ckpt");
+TEST(FullDisk, ResultFileKeepsItsPreviousContentAndTheErrorSaysWhy) {
+  const fs::path dir = fresh_dir("centridem-test-full-disk-result");
+  const fs::path file = dir / "summary.json";
+  io::write_file_atomic(file, "{\"mu_eff\": 0.4452}\n");
+  std::string message;
+  {
+    FileSizeLimit limit(4096);
+    message = error_of([&] { io::write_file_atomic(file, std::string(200000, 'x')); });
+  }
+  EXPECT_NE(message.find("disk full"), std::string::npos) << message;
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_EQ(bytes_of(file), "{\"mu_eff\": 0.4452}\n");
+  EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
+}
+
+TEST(FullDisk, CheckpointWriteFailsCleanlyAndTheLastGoodOneStillLoads) {
+  const fs::path dir = fresh_dir("centridem-test-full-disk-ckpt");
+  const fs::path file = dir / "checkpoint.bin";
+  constexpr char magic[9] = "CDEMTEST";
+  io::BinaryWriter small;
+  small.put_vector(std::vector<double>(10, 1.5));
+  small.write(file, magic);
+  small.write(file, magic);  // now with a .prev as well
+  const std::string good = bytes_of(file), previous = bytes_of(file.string() + ".prev");
+  io::BinaryWriter big;
+  big.put_vector(std::vector<double>(100000, 2.5));
+  std::string message;
+  {
+    FileSizeLimit limit(4096);
+    message = error_of([&] { big.write(file, magic); });
+  }
+  EXPECT_NE(message.find("disk full"), std::string::npos) << message;
+  EXPECT_EQ(bytes_of(file), good);
+  EXPECT_EQ(bytes_of(file.string() + ".prev"), previous);
+  EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
+  io::BinaryReader back(file, magic);
+  EXPECT_EQ(back.get_vector<double>(), std::vector<double>(10, 1.5));
+}
+
+namespace {
+
+struct ResumeComparison {
+  study::ChuteResult reference, resumed;
+  std::string interruption;  // the Interrupted message
+};
+
+// Runs case c whole; then again, stopped at the first stop check where stop(checks so far,
+// measurement samples so far) holds, and resumed from the checkpoint. The two final states
+// must be the same bits.
+ResumeComparison interrupt_and_resume(const io::Case& c, const std::string& name,
+                                      const std::function<bool(int, int)>& stop) {
+  const auto dir = fresh_dir(name);
   study::RunOptions whole;
   whole.final_state = dir / "whole.bin";
-  const auto reference = study::run_chute(c, whole);
+  ResumeComparison out;
+  out.reference = study::run_chute(c, whole);
 
   study::RunOptions first;
   first.checkpoint = dir / "checkpoint.bin";
   first.final_state = dir / "resumed.bin";
-  int polls = 0;
-  first.stop_requested = [&] { return ++polls == 2; };  // stop in the middle of the flow
-  EXPECT_THROW(study::run_chute(c, first), study::Interrupted);
+  int checks = 0, measurement_samples = 0;
+  first.progress = [&](const study::Progress& p) { measurement_samples += p.phase == "measurement"; };
+  first.stop_requested = [&] { return stop(++checks, measurement_samples); };
+  try {
+    study::run_chute(c, first);
+    ADD_FAILURE() << "the run was not interrupted";
+  } catch (const study::Interrupted& e) {
+    out.interruption = e.what();
+  }
   EXPECT_FALSE(fs::exists(dir / "resumed.bin"));
 
   study::RunOptions second = first;
   second.stop_requested = {};
+  second.progress = {};
   second.resume = true;
-  const auto resumed = study::run_chute(c, second);
+  out.resumed = study::run_chute(c, second);
   EXPECT_EQ(bytes_of(dir / "whole.bin"), bytes_of(dir / "resumed.bin"));
-  EXPECT_EQ(resumed.steps, reference.steps);
-  EXPECT_EQ(resumed.mu_eff, reference.mu_eff);
-  EXPECT_EQ(resumed.timeseries.size(), reference.timeseries.size());
+  EXPECT_EQ(out.resumed.steps, out.reference.steps);
+  EXPECT_EQ(out.resumed.mu_eff, out.reference.mu_eff);
+  EXPECT_EQ(out.resumed.timeseries.size(), out.reference.timeseries.size());
+  fs::remove_all(dir);
+  return out;
+}
+
+}  // namespace
+
+TEST(Checkpoint, InterruptedRunResumesBitForBit) {
+  // Stopped at the second stop check, in the middle of the flow.
+  const auto r = interrupt_and_resume(tiny_case(), "centridem-test-ckpt", [](int checks, int) { return checks == 2; });
+  EXPECT_NE(r.interruption.find("of flow"), std::string::npos) << r.interruption;
+}
+
+TEST(Checkpoint, RunInterruptedInTheMiddleOfTheMeasurementResumesItBitForBit) {
+  io::Case c = tiny_case();
+  c.output.timeseries_interval = 0.0005;  // four samples, so four stop checks, in the measurement
+  const auto r = interrupt_and_resume(c, "centridem-test-ckpt-measure", [](int, int samples) { return samples == 2; });
+  EXPECT_NE(r.interruption.find("through the measurement"), std::string::npos) << r.interruption;
+  EXPECT_EQ(r.resumed.basal_force_ratio_error, r.reference.basal_force_ratio_error);
+  EXPECT_EQ(r.resumed.profiles.phi, r.reference.profiles.phi);
+  EXPECT_EQ(r.resumed.profiles.sxy, r.reference.profiles.sxy);
+  EXPECT_EQ(r.resumed.contacts_per_particle, r.reference.contacts_per_particle);
+}
+
+TEST(Checkpoint, WrittenEverySetIntervalOfSimulatedTime) {
+  io::Case c = tiny_case();
+  c.output.timeseries_interval = 0.0005;  // samples, where a due checkpoint is written
+  const auto dir = fresh_dir("centridem-test-ckpt-interval");
+  auto checkpoints_written = [&](double time_interval) {
+    study::RunOptions opt;
+    opt.checkpoint = dir / "checkpoint.bin";
+    opt.checkpoint_time_interval = time_interval;
+    std::set<fs::file_time_type> writes;
+    opt.progress = [&](const study::Progress&) {
+      if (fs::exists(opt.checkpoint)) writes.insert(fs::last_write_time(opt.checkpoint));
+    };
+    study::run_chute(c, opt);
+    fs::remove(opt.checkpoint);
+    return writes.size();
+  };
+  // Without a time interval (and with the default 600 s of wall time): the one at the start
+  // of the flow and the one at the start of the measurement. With 0.002 s over 0.006 s of
+  // flow: at least those at 0.002 s and 0.004 s as well (the progress reports, which look
+  // at the file, see at most one write between two samples).
+  const std::size_t plain = checkpoints_written(0.0), timed = checkpoints_written(0.002);
+  EXPECT_EQ(plain, 2u);
+  EXPECT_GE(timed, plain + 2);
   fs::remove_all(dir);
 }
 

@@ -26,26 +26,32 @@ void BinaryWriter::write(const std::filesystem::path& file, const char (&magic)[
   const auto* s = reinterpret_cast<const char*>(&sum);
   out.insert(out.end(), s, s + sizeof sum);
 
+  write_bytes_atomic(file, out.data(), out.size(), true);
+}
+
+void write_bytes_atomic(const std::filesystem::path& file, const char* data, std::size_t size, bool keep_previous) {
   const std::filesystem::path tmp = file.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error("cannot create " + tmp.string() + ": " + std::strerror(errno));
   std::size_t done = 0;
-  while (done < out.size()) {
-    const ssize_t n = ::write(fd, out.data() + done, out.size() - done);
+  while (done < size) {
+    const ssize_t n = ::write(fd, data + done, size - done);
     if (n < 0) {
+      if (errno == EINTR) continue;
       const std::string why = std::strerror(errno);
       ::close(fd);
       std::filesystem::remove(tmp);
-      throw std::runtime_error("cannot write " + tmp.string() + ": " + why + " (disk full?)");
+      throw std::runtime_error("cannot write " + file.string() + ": " + why + " (disk full?); the previous file is kept");
     }
     done += static_cast<std::size_t>(n);
   }
-  // The data must be on disk before the rename makes it the checkpoint.
+  // The data must be on disk before the rename makes it the file.
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string why = std::strerror(errno);
     std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot flush " + tmp.string() + ": " + std::strerror(errno));
+    throw std::runtime_error("cannot flush " + file.string() + ": " + why + "; the previous file is kept");
   }
-  if (std::filesystem::exists(file)) std::filesystem::rename(file, file.string() + ".prev");
+  if (keep_previous && std::filesystem::exists(file)) std::filesystem::rename(file, file.string() + ".prev");
   std::filesystem::rename(tmp, file);
 }
 

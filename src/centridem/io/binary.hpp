@@ -14,6 +14,12 @@ namespace centridem::io {
 // FNV-1a, 64 bit: enough to catch truncation and flipped bytes, not an adversary.
 std::uint64_t fnv1a(const void* data, std::size_t size);
 
+// Writes size bytes to `file` atomically: a temporary file beside it, written in full and
+// synced, then renamed over it (the old one renamed to file.prev first when keep_previous).
+// On any failure (a full disk, say) the temporary is removed, the old file left as it was,
+// and std::runtime_error says what happened.
+void write_bytes_atomic(const std::filesystem::path& file, const char* data, std::size_t size, bool keep_previous);
+
 class BinaryWriter {
  public:
   template <class T>

@@ -1,5 +1,7 @@
 #include "centridem/io/outputs.hpp"
 
+#include "centridem/io/binary.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -35,14 +37,7 @@ std::string read_text_file(const std::filesystem::path& path) {
 }
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
-  const auto tmp = std::filesystem::path(path.string() + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + tmp.string() + " (disk full or no permission?)");
-  }
-  std::filesystem::rename(tmp, path);
+  write_bytes_atomic(path, text.data(), text.size(), false);
 }
 
 void prepare_output_folder(const std::filesystem::path& dir, bool force) {

@@ -252,4 +252,21 @@ double surface_velocity(const Profiles& p, double h, double d) {
 
 double depth_averaged_velocity(const Profiles& p, double h) { return band_velocity(p, 0.0, h); }
 
+std::vector<std::vector<double>> ProfileAccumulator::sums() const {
+  std::vector<std::vector<double>> out{phi_sum_, w_sum_, wvx_, wvy_, wvz_, wdv2_};
+  for (const auto& s : s_sum_) out.push_back(s);
+  return out;
+}
+
+void ProfileAccumulator::restore(int snapshots, std::vector<std::vector<double>> sums) {
+  std::vector<double>* mine[] = {&phi_sum_, &w_sum_, &wvx_, &wvy_, &wvz_, &wdv2_, &s_sum_[0], &s_sum_[1],
+                                 &s_sum_[2], &s_sum_[3], &s_sum_[4], &s_sum_[5]};
+  if (snapshots < 0 || sums.size() != std::size(mine))
+    throw std::invalid_argument("profile sums: expected 12 arrays and a snapshot count >= 0");
+  for (std::size_t k = 0; k < sums.size(); ++k)
+    if (sums[k].size() != mine[k]->size()) throw std::invalid_argument("profile sums: made for another slab grid");
+  for (std::size_t k = 0; k < sums.size(); ++k) *mine[k] = std::move(sums[k]);
+  snapshots_ = snapshots;
+}
+
 }  // namespace centridem::measure

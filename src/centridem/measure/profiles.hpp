@@ -89,6 +89,12 @@ class ProfileAccumulator {
   int snapshots() const { return snapshots_; }
   const ProfileGrid& grid() const { return grid_; }
 
+  // The running sums, in a fixed order, and their restoration (for checkpoints): an
+  // accumulator restored from another's sums continues exactly as that one would.
+  std::vector<std::vector<double>> sums() const;
+  // Throws std::invalid_argument when the sums do not fit this accumulator's grid.
+  void restore(int snapshots, std::vector<std::vector<double>> sums);
+
  private:
   ProfileGrid grid_;
   int snapshots_ = 0;

@@ -118,10 +118,37 @@ struct FlowDetector {
   bool done = false;           // steady decided (or time limit reached): measure next
 };
 
-constexpr char checkpoint_magic[9] = "CDEMCK02";
+// A measurement under way: its step count, sums and the profile accumulators' running sums,
+// so that a checkpoint taken in the middle of it resumes it rather than starting it again.
+struct MeasurementState {
+  bool active = false;
+  long long k = 0;            // steps measured so far
+  Vec3 force_sum{};           // N, sum of the basal force over those steps
+  double contacts_sum = 0;    // contacts summed over the snapshots
+  double t0 = 0;              // s, when the measurement began
+  std::vector<Vec3> block_force;
+  std::vector<long long> block_steps;
+  int all_snapshots = 0;
+  std::vector<std::vector<double>> all_sums;            // of the whole measurement's profiles
+  std::vector<int> block_snapshots;
+  std::vector<std::vector<std::vector<double>>> block_sums;  // of each error block's profiles
+};
+
+void put_sums(io::BinaryWriter& w, const std::vector<std::vector<double>>& sums) {
+  w.put<std::uint64_t>(sums.size());
+  for (const auto& v : sums) w.put_vector(v);
+}
+std::vector<std::vector<double>> get_sums(io::BinaryReader& in) {
+  std::vector<std::vector<double>> sums(in.get<std::uint64_t>());
+  for (auto& v : sums) v = in.get_vector<double>();
+  return sums;
+}
+
+// 03: the measurement state was added (02 checkpoints restarted an interrupted measurement).
+constexpr char checkpoint_magic[9] = "CDEMCK03";
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ChuteResult& r,
-                     const FlowDetector& f, const System& s) {
+                     const FlowDetector& f, const MeasurementState& m, const System& s) {
   io::BinaryWriter w;
   w.put_string(io::case_to_toml(c));
   w.put<std::int32_t>(omp_get_max_threads());
@@ -136,13 +163,21 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
     w.put_vector(*v);
   w.put_vector(p.fixed);
   w.put_vector(p.id);
+  w.put(m.active); w.put(m.k); w.put(m.force_sum); w.put(m.contacts_sum); w.put(m.t0);
+  w.put_vector(m.block_force);
+  w.put_vector(m.block_steps);
+  w.put(m.all_snapshots);
+  put_sums(w, m.all_sums);
+  w.put_vector(m.block_snapshots);
+  w.put<std::uint64_t>(m.block_sums.size());
+  for (const auto& b : m.block_sums) put_sums(w, b);
   w.write(file, checkpoint_magic);
 }
 
 // Restores what save_checkpoint wrote; the forces too, so the next step is bit for bit the
 // one an uninterrupted run would take.
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ChuteResult& r, FlowDetector& f,
-                     System& s) {
+                     MeasurementState& m, System& s) {
   io::BinaryReader in(file, checkpoint_magic);
   // Compared as parsed by this build, so keys added since (with their defaults) do not
   // orphan an older checkpoint.
@@ -166,6 +201,15 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Chute
     *v = in.get_vector<double>();
   p.fixed = in.get_vector<std::uint8_t>();
   p.id = in.get_vector<std::uint32_t>();
+  m.active = in.get<bool>(); m.k = in.get<long long>(); m.force_sum = in.get<Vec3>();
+  m.contacts_sum = in.get<double>(); m.t0 = in.get<double>();
+  m.block_force = in.get_vector<Vec3>();
+  m.block_steps = in.get_vector<long long>();
+  m.all_snapshots = in.get<int>();
+  m.all_sums = get_sums(in);
+  m.block_snapshots = in.get_vector<int>();
+  m.block_sums.resize(in.get<std::uint64_t>());
+  for (auto& b : m.block_sums) b = get_sums(in);
   const std::size_t n = p.x.size();
   for (const auto* v : {&p.vz, &p.tz, &p.inv_inertia})
     if (v->size() != n) throw std::runtime_error(file.string() + " is inconsistent (array sizes differ)");
@@ -181,6 +225,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double d = c.material.diameter;
   const auto layout = scenario::chute_layout(c);
   FlowDetector flow;
+  MeasurementState measurement;
   const bool checkpoints = !opt.checkpoint.empty();
 
   const bool have_packing = !c.run.packing.empty() || opt.resume;
@@ -196,14 +241,15 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   if (opt.resume) {
     // A damaged checkpoint is refused, never half-loaded; the previous one is the fallback.
     try {
-      load_checkpoint(opt.checkpoint, c, r, flow, s);
+      load_checkpoint(opt.checkpoint, c, r, flow, measurement, s);
     } catch (const std::runtime_error& e) {
       const std::filesystem::path previous = opt.checkpoint.string() + ".prev";
       if (!std::filesystem::exists(previous)) throw;
       std::fprintf(stderr, "warning: %s; resuming from the previous checkpoint %s\n", e.what(), previous.c_str());
       r = ChuteResult{};
       r.dt = s.dt;
-      load_checkpoint(previous, c, r, flow, s);
+      measurement = MeasurementState{};
+      load_checkpoint(previous, c, r, flow, measurement, s);
     }
     const Particles& p = s.particles;
     int k = 0;
@@ -286,10 +332,17 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     return force;
   };
   auto last_checkpoint = Clock::now();
+  double last_checkpoint_time = s.time;
   auto checkpoint_now = [&] {
     if (!checkpoints) return;
-    save_checkpoint(opt.checkpoint, c, r, flow, s);
+    save_checkpoint(opt.checkpoint, c, r, flow, measurement, s);
     last_checkpoint = Clock::now();
+    last_checkpoint_time = s.time;
+  };
+  auto checkpoint_due = [&] {
+    return checkpoints &&
+           (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() > opt.checkpoint_wall_interval ||
+            (opt.checkpoint_time_interval > 0 && s.time - last_checkpoint_time >= opt.checkpoint_time_interval - 0.5 * s.dt));
   };
   if (!opt.resume) {
     sample_row();
@@ -321,8 +374,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
       checkpoint_now();
       throw Interrupted(fmt::format("interrupted at t = {:.5g} s of flow; checkpoint written", s.time));
     }
-    if (checkpoints && std::chrono::duration<double>(Clock::now() - last_checkpoint).count() > opt.checkpoint_wall_interval)
-      checkpoint_now();
+    if (checkpoint_due()) checkpoint_now();
   }
   if (!resumed_in_measurement) {
     flow.done = true;
@@ -331,45 +383,77 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     checkpoint_now();
   }
 
-  // Measurement: profiles from snapshots, basal force averaged over every step.
+  // Measurement: profiles from snapshots, basal force averaged over every step. Error bars
+  // from block averages: the measurement cut into consecutive blocks, each with its own
+  // profiles and basal force. A checkpoint taken in the middle carries all of it.
+  MeasurementState& m = measurement;
   measure::ProfileAccumulator acc(grid_of(c, s));
+  std::vector<measure::ProfileAccumulator> block_profiles(error_blocks, measure::ProfileAccumulator(grid_of(c, s)));
+  if (m.active) {
+    if (m.block_sums.size() != block_profiles.size() || m.block_force.size() != block_profiles.size())
+      throw std::runtime_error(opt.checkpoint.string() + " is inconsistent (measurement blocks)");
+    try {
+      acc.restore(m.all_snapshots, m.all_sums);
+      for (std::size_t b = 0; b < block_profiles.size(); ++b) block_profiles[b].restore(m.block_snapshots[b], m.block_sums[b]);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(opt.checkpoint.string() + " is inconsistent (" + e.what() + ")");
+    }
+  } else {
+    m = MeasurementState{};
+    m.active = true;
+    m.t0 = s.time;
+    m.block_force.assign(error_blocks, Vec3{});
+    m.block_steps.assign(error_blocks, 0);
+  }
+  auto checkpoint_measurement = [&] {
+    m.all_snapshots = acc.snapshots();
+    m.all_sums = acc.sums();
+    m.block_snapshots.clear();
+    m.block_sums.clear();
+    for (const auto& b : block_profiles) {
+      m.block_snapshots.push_back(b.snapshots());
+      m.block_sums.push_back(b.sums());
+    }
+    checkpoint_now();
+  };
   const long long measure_steps = std::max<long long>(1, std::llround(c.run.measure_time / s.dt));
   const long long snapshot_every = std::max<long long>(1, measure_steps / c.run.measure_snapshots);
-  Vec3 force_sum{};
-  double contacts_sum = 0;
-  const double t_measure0 = s.time;
-  // Error bars from block averages: the measurement cut into consecutive blocks, each with
-  // its own profiles and basal force.
-  std::vector<measure::ProfileAccumulator> block_profiles(error_blocks, measure::ProfileAccumulator(grid_of(c, s)));
-  std::vector<Vec3> block_force(error_blocks);
-  std::vector<long long> block_steps(error_blocks, 0);
   // From event to event: a sample row and stop check every sample_steps, a profile
   // snapshot every snapshot_every, the last step of each error block (block b holds the
   // steps k with (k - 1) * error_blocks / measure_steps = b).
-  auto next_multiple = [](long long k, long long m) { return (k / m + 1) * m; };
-  for (long long k = 0; k < measure_steps;) {
+  auto next_multiple = [](long long k, long long every) { return (k / every + 1) * every; };
+  while (m.k < measure_steps) {
+    const long long k = m.k;
     const auto block = static_cast<std::size_t>(k * error_blocks / measure_steps);
     const long long block_end = (static_cast<long long>(block + 1) * measure_steps - 1) / error_blocks + 1;
     const long long next = std::min({measure_steps, block_end, next_multiple(k, sample_steps), next_multiple(k, snapshot_every)});
-    if (next % sample_steps == 0 && opt.stop_requested && opt.stop_requested())
-      throw Interrupted("interrupted during the measurement; the checkpoint at its start is kept");
+    if (next % sample_steps == 0 && opt.stop_requested && opt.stop_requested()) {
+      checkpoint_measurement();
+      throw Interrupted(fmt::format("interrupted at t = {:.5g} s, {:.0f}% through the measurement; checkpoint written",
+                                    s.time, 100.0 * static_cast<double>(k) / static_cast<double>(measure_steps)));
+    }
     const Vec3 force = advance(next - k);
-    force_sum += force;
-    block_force[block] += force;
-    block_steps[block] += next - k;
-    k = next;
-    if (k % snapshot_every == 0) {
+    m.force_sum += force;
+    m.block_force[block] += force;
+    m.block_steps[block] += next - k;
+    m.k = next;
+    if (next % snapshot_every == 0) {
       const auto contacts = contact_records(engine);
       acc.add_snapshot(view_of(s.particles), contacts);
       block_profiles[block].add_snapshot(view_of(s.particles), contacts);
-      contacts_sum += static_cast<double>(engine.contact_count());
+      m.contacts_sum += static_cast<double>(engine.contact_count());
     }
-    if (k % sample_steps == 0) {
+    if (next % sample_steps == 0) {
       flow.h = snapshot_flow_height(c, s).h;
       const double u = sample_row();
-      report("measurement", s.time - t_measure0, c.run.measure_time, u, r.timeseries.back().kinetic_energy);
+      report("measurement", s.time - m.t0, c.run.measure_time, u, r.timeseries.back().kinetic_energy);
+      if (m.k < measure_steps && checkpoint_due()) checkpoint_measurement();
     }
   }
+  const Vec3 force_sum = m.force_sum;
+  const double contacts_sum = m.contacts_sum;
+  const std::vector<Vec3>& block_force = m.block_force;
+  const std::vector<long long>& block_steps = m.block_steps;
   r.flow_time = s.time;
   r.steps = s.step;
   if (!opt.final_state.empty()) scenario::save_packing(s, opt.final_state);

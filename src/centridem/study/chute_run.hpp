@@ -73,10 +73,12 @@ struct RunOptions {
   // Called every output.vtu_interval of flow time (and at t = 0) with the current state.
   std::function<void(const System&)> snapshot;
   // Checkpoints (io/binary.hpp format, the previous one kept as .prev): at the start of the
-  // flow, every checkpoint_wall_interval seconds of wall time during the flow, and at the
-  // start of the measurement. "" = none.
+  // flow and of the measurement, on a stop request, and at the first sample after
+  // checkpoint_wall_interval seconds of wall time or checkpoint_time_interval seconds of
+  // simulated time (0: no such limit) since the last one. "" = none.
   std::filesystem::path checkpoint;
-  double checkpoint_wall_interval = 600.0;  // s
+  double checkpoint_wall_interval = 600.0;  // s of wall time
+  double checkpoint_time_interval = 0.0;    // s of simulated time
   bool resume = false;                      // continue from `checkpoint`
   // Polled between samples; when it returns true the run writes a checkpoint and throws
   // Interrupted (SIGINT/SIGTERM handling lives in the caller).
