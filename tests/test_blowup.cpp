@@ -77,3 +77,23 @@ TEST(BlowUp, TooSoftForTheAccelerationStopsTheRun) {
     EXPECT_NE(m.find("stiffness"), std::string::npos) << m;
   }
 }
+
+TEST(BlowUp, RunawayKineticEnergyNamesTheFastestParticle) {
+  System s = two_particles(0.5);
+  s.particles.set_velocity(1, {30.0, 0, 0});
+  const double scale = 1e-12;  // J
+  // A flow that speeds up (even by a factor 50 in a sample) is physics; a jump by more than
+  // kinetic_growth_limit above the scale is a runaway.
+  EXPECT_NO_THROW(study::check_kinetic_energy(s, 1e-10, 50 * 1e-10, scale));
+  EXPECT_NO_THROW(study::check_kinetic_energy(s, 1e-16, 1e-13, scale));  // start from rest, below the scale
+  EXPECT_NO_THROW(study::check_kinetic_energy(s, 0.0, 1e-9, scale));     // first sample
+  std::string message;
+  try {
+    study::check_kinetic_energy(s, 1e-10, 1e-7, scale);
+  } catch (const study::BlowUp& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("grew from 1e-10 J to 1e-07 J"), std::string::npos) << message;
+  EXPECT_NE(message.find("particle 1 now moves at 30 m/s"), std::string::npos) << message;
+  EXPECT_NE(message.find("lower run.dt_fraction"), std::string::npos) << message;
+}

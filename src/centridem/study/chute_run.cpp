@@ -63,10 +63,14 @@ double standard_error(const std::vector<double>& v) {
 
 }  // namespace
 
+namespace {
+constexpr const char* blow_up_cause = "the time step is too large, or the stiffness too low for this acceleration "
+                                      "(k should be well above m N g / d): lower run.dt_fraction or raise material.stiffness";
+}  // namespace
+
 void check_health(const System& s, const std::vector<ContactSample>& contacts, double d, double max_overlap) {
   const Particles& p = s.particles;
-  const char* cause = "the time step is too large, or the stiffness too low for this acceleration "
-                      "(k should be well above m N g / d): lower run.dt_fraction or raise material.stiffness";
+  const char* cause = blow_up_cause;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3 x = p.position(i), v = p.velocity(i);
     if (!std::isfinite(x.x + x.y + x.z + v.x + v.y + v.z + p.wx[i] + p.wy[i] + p.wz[i]))
@@ -85,6 +89,18 @@ void check_health(const System& s, const std::vector<ContactSample>& contacts, d
                                s.step, p.id[c.i], wall ? std::string("a wall") : fmt::format("particle {}", p.id[c.j]),
                                overlap / d, max_overlap, cause));
   }
+}
+
+void check_kinetic_energy(const System& s, double previous, double current, double scale) {
+  if (!(previous > 0) || current <= kinetic_growth_limit * previous || current <= scale) return;
+  const Particles& p = s.particles;
+  std::size_t fastest = 0;
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (norm2(p.velocity(i)) > norm2(p.velocity(fastest))) fastest = i;
+  throw BlowUp(fmt::format("step {}: the kinetic energy per flowing particle grew from {:.3g} J to {:.3g} J within one "
+                           "sample (particle {} now moves at {:.3g} m/s); {}",
+                           s.step, previous, current, p.size() ? p.id[fastest] : 0u,
+                           p.size() ? norm(p.velocity(fastest)) : 0.0, blow_up_cause));
 }
 
 theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
@@ -303,10 +319,15 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   // Flow until steady: surface velocity averaged over consecutive windows.
   const long long sample_steps = std::max<long long>(1, std::llround(c.output.timeseries_interval / s.dt));
   const int samples_per_window = std::max(1, static_cast<int>(std::lround(c.run.steady_window / c.output.timeseries_interval)));
+  const double kinetic_scale = r.flowing_particles > 0
+                                    ? r.flowing_mass / static_cast<double>(r.flowing_particles) * c.field.N * standard_gravity * d
+                                    : 0.0;
   auto sample_row = [&] {
     check_health(s, engine.contacts(), d, c.run.max_overlap);
     const double u = top_velocity(s, layout.base_top, flow.h, d);
-    r.timeseries.push_back({s.time, scenario::kinetic_energy_per_flowing_particle(s.particles), u, engine.base_force()});
+    const double ke = scenario::kinetic_energy_per_flowing_particle(s.particles);
+    if (!r.timeseries.empty()) check_kinetic_energy(s, r.timeseries.back().kinetic_energy, ke, kinetic_scale);
+    r.timeseries.push_back({s.time, ke, u, engine.base_force()});
     return u;
   };
   const bool snapshots = opt.snapshot && c.output.vtu_interval > 0;

@@ -95,6 +95,13 @@ struct BlowUp : std::runtime_error {
 // Checks a state for the signs of a numerical blow-up; throws BlowUp. max_overlap is a
 // fraction of the mean diameter d; contacts come from Engine::contacts().
 void check_health(const System&, const std::vector<ContactSample>& contacts, double d, double max_overlap);
+// The kinetic energy per flowing particle (J) between two samples of the time series: growth
+// by more than kinetic_growth_limit in one sample, once above `scale` (m N g d of the mean
+// particle, which a flow starting from rest passes long before it grows that fast), is the
+// exponential runaway of an unstable integration, not physics. Throws BlowUp naming the step
+// and the fastest particle.
+inline constexpr double kinetic_growth_limit = 100.0;
+void check_kinetic_energy(const System&, double previous, double current, double scale);
 
 // Thrown when stop_requested() asked the run to stop; a checkpoint has been written.
 struct Interrupted : std::runtime_error {
