@@ -72,6 +72,7 @@ class BinaryReader {
  private:
   void take(void* out, std::size_t n) {
     if (n > bytes_.size() - pos_) fail("truncated");
+    if (n == 0) return;  // an empty vector's data() may be null, which memcpy must not get
     std::memcpy(out, bytes_.data() + pos_, n);
     pos_ += n;
   }
