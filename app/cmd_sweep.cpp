@@ -31,6 +31,7 @@ struct SweepOptions {
   fs::path sweep_file, out;
   int jobs = 0, threads = 0, rank0_jobs = -1;
   bool force = false, no_plots = false, dry_run = false;
+  std::vector<std::string> only;  // case-name patterns; empty = all
 };
 
 int cores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
@@ -106,6 +107,7 @@ Prepared prepare(const sweep::Sweep& s, const SweepOptions& o, int threads, cons
     p.lock = std::make_unique<FolderLock>(o.out);
   }
   p.plan = sweep::plan_sweep(s, fs::absolute(o.out), {threads, o.force});
+  if (!o.only.empty()) p.plan = sweep::only_cases(p.plan, o.only);
   if (!o.dry_run) sweep::write_manifest(s, p.plan, fs::absolute(o.out), run_info);
   return p;
 }
@@ -262,6 +264,9 @@ Action add_sweep_commands(CLI::App& cli) {
   sw->add_flag("--force", o->force, "rerun finished cases and rebuild the packings; use a non-empty folder that holds no sweep");
   sw->add_flag("--no-plots", o->no_plots, "skip the figures at the end (results.csv and exponents.json are still written)");
   sw->add_flag("--dry-run", o->dry_run, "check the sweep, list its cases and what would run, and stop");
+  sw->add_option("--only", o->only,
+                 "run only the cases whose names match this shell pattern, e.g. 'ng_*' or '*_N50*' (repeatable); "
+                 "the others are left for a later run");
 
   auto col_dir = std::make_shared<fs::path>();
   auto col_no_plots = std::make_shared<bool>(false);

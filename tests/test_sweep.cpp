@@ -151,6 +151,30 @@ TEST(SweepExpansion, PaperSweepIsTheStudysMatrix) {
     for (const auto& k : sw->cases) EXPECT_EQ(sweep::packing_id(k.c), sweep::packing_id(sw->cases.front().c));
 }
 
+TEST(SweepPlan, OnlyKeepsTheMatchingCasesAndTheirPacking) {
+  const auto s = sweep::load_sweep(source_dir / "examples/paper/sweep.toml");
+  const fs::path dir = fs::temp_directory_path() / "centridem-test-sweep-only";
+  fs::remove_all(dir);
+  const auto plan = sweep::plan_sweep(s, dir, {1, false});
+  ASSERT_EQ(plan.tasks.size(), 67u);  // the shared packing and 66 cases
+  const auto only = sweep::only_cases(plan, {"ng_N50", "*coriolis_N50_L[67]"});
+  std::vector<std::string> names;
+  for (const auto& t : only.tasks) names.push_back(t.name);
+  ASSERT_EQ(names.size(), 4u);
+  EXPECT_EQ(only.tasks[0].kind, sweep::Task::Kind::packing);
+  EXPECT_EQ(names[1], "centrifugal+coriolis_N50_L6");
+  EXPECT_EQ(names[2], "centrifugal+coriolis_N50_L7");
+  EXPECT_EQ(names[3], "ng_N50");
+  for (std::size_t t = 1; t < only.tasks.size(); ++t) EXPECT_EQ(only.tasks[t].depends_on, 0) << names[t];
+  try {
+    sweep::only_cases(plan, {"nothing_*"});
+    ADD_FAILURE() << "a pattern matching no case was accepted";
+  } catch (const io::CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing_*"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(SweepExpansion, SetCrossAndExplicitCases) {
   const fs::path dir = scratch("sweep-expansion");
   write_text(dir / "base.toml", "[field]\nN = 3\n[run]\nseed = 7\n");

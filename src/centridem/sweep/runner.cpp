@@ -1,6 +1,7 @@
 #include "centridem/sweep/runner.hpp"
 
 #include <fcntl.h>
+#include <fnmatch.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -409,6 +410,38 @@ std::vector<TaskResult> run_local(const Plan& plan, const fs::path& exe, int job
     if (!busy) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return sched.results();
+}
+
+Plan only_cases(const Plan& plan, const std::vector<std::string>& patterns) {
+  auto wanted = [&](const std::string& name) {
+    return std::any_of(patterns.begin(), patterns.end(),
+                       [&](const std::string& p) { return ::fnmatch(p.c_str(), name.c_str(), 0) == 0; });
+  };
+  std::vector<bool> keep(plan.tasks.size(), false);
+  for (std::size_t t = 0; t < plan.tasks.size(); ++t) {
+    const Task& task = plan.tasks[t];
+    if (task.kind != Task::Kind::case_run || !wanted(task.name)) continue;
+    keep[t] = true;
+    if (task.depends_on >= 0) keep[static_cast<std::size_t>(task.depends_on)] = true;
+  }
+  Plan out = plan;
+  out.tasks.clear();
+  std::vector<int> index(plan.tasks.size(), -1);
+  for (std::size_t t = 0; t < plan.tasks.size(); ++t) {
+    if (!keep[t]) continue;
+    index[t] = static_cast<int>(out.tasks.size());
+    out.tasks.push_back(plan.tasks[t]);
+  }
+  for (Task& task : out.tasks)
+    if (task.depends_on >= 0) task.depends_on = index[static_cast<std::size_t>(task.depends_on)];
+  const bool any_case = std::any_of(out.tasks.begin(), out.tasks.end(),
+                                    [](const Task& t) { return t.kind == Task::Kind::case_run; });
+  if (!any_case) {
+    std::string list;
+    for (const auto& p : patterns) list += (list.empty() ? "" : ", ") + p;
+    throw io::CaseError("--only " + list + ": no case left to run matches (finished cases are kept and not rerun)");
+  }
+  return out;
 }
 
 }  // namespace centridem::sweep

@@ -45,6 +45,11 @@ struct PlanOptions {
 // `exe`-independent: the arguments are those of `centridem run` / `centridem sweep-packing`.
 Plan plan_sweep(const Sweep&, const std::filesystem::path& dir, const PlanOptions&);
 
+// The plan cut down to the cases whose names match one of the shell patterns (fnmatch: *, ?,
+// [...]), with the packings they need; the rest of the sweep is left for a later run. Throws
+// io::CaseError when no case to run matches.
+Plan only_cases(const Plan&, const std::vector<std::string>& patterns);
+
 // Why a case folder does not hold a finished run of `expected` (nullopt: it does). The
 // summary must parse and record the same case, run.threads and run.packing aside.
 std::optional<std::string> summary_problem(const std::filesystem::path& case_dir, const io::Case* expected);
