@@ -70,8 +70,13 @@ void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
     text += "\n";
   }
   for (const auto& [name, why] : plan.rerun) text += fmt::format("rerun {}: {}\n", name, why);
-  text += fmt::format("{} cases: {} finished (kept), {} to run; {} tasks in all (packings included)\n", s.cases.size(),
-                      plan.finished.size(), s.cases.size() - plan.finished.size(), plan.tasks.size());
+  const auto to_run = static_cast<std::size_t>(std::count_if(
+      plan.tasks.begin(), plan.tasks.end(), [](const sweep::Task& t) { return t.kind == sweep::Task::Kind::case_run; }));
+  const std::size_t unfinished = s.cases.size() - plan.finished.size();
+  text += fmt::format("{} cases: {} finished (kept), {} to run{}; {} tasks in all (packings included)\n", s.cases.size(),
+                      plan.finished.size(), to_run,
+                      to_run < unfinished ? fmt::format(" now, {} left for later (--only)", unfinished - to_run) : "",
+                      plan.tasks.size());
   print_flush(text);
 }
 
