@@ -17,7 +17,6 @@ class NeighborList {
  public:
   explicit NeighborList(double skin) : skin_(skin) {}
 
-  bool needs_rebuild(const Particles& p, const Box& box) const { return moved(p, box, 0, p.size()); }
   // Whether the list is stale for particles [begin, end): built for another particle count,
   // or one of them has moved more than half the skin since the build.
   bool moved(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
