@@ -67,6 +67,7 @@ void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
   for (const auto& c : s.cases) {
     text += fmt::format("  {:<36} {:<15}", c.name, c.origin);
     for (const auto& [k, v] : c.params) text += fmt::format(" {}={}", k, v);
+    if (!c.start_from.empty()) text += fmt::format("  (starts from {}, velocities x {:.4g})", c.start_from, c.start_velocity_scale);
     text += "\n";
   }
   for (const auto& [name, why] : plan.rerun) text += fmt::format("rerun {}: {}\n", name, why);

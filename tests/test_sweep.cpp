@@ -12,6 +12,7 @@
 #include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <toml++/toml.h>
 
 #include "centridem/io/case.hpp"
 #include "centridem/sweep/collect.hpp"
@@ -137,8 +138,17 @@ TEST(SweepExpansion, PaperSweepIsTheStudysMatrix) {
   EXPECT_EQ(ng->c.field.scenario, Scenario::ng);
   EXPECT_EQ(ng->c.field.N, 50);
   EXPECT_EQ(ng->c.domain.flowing_particles, 7956);  // the study's sample, from the base case
-  EXPECT_EQ(s.cases.front().name, "centrifugal_N1_L3");
-  EXPECT_EQ(s.cases[1].name, "centrifugal_N1_L4");  // log R varies fastest
+  EXPECT_EQ(s.cases.front().name, "ng_N50");
+  EXPECT_EQ(s.cases[6].name, "centrifugal_N1_L7");
+  EXPECT_EQ(s.cases[7].name, "centrifugal_N1_L6");  // log R varies fastest
+  // Only ng_N50 starts from rest; the others from a neighbour's steady state.
+  EXPECT_EQ(ng->start_from, "");
+  EXPECT_EQ(find_case(s, "ng_N20")->start_from, "ng_N50");
+  EXPECT_DOUBLE_EQ(find_case(s, "ng_N20")->start_velocity_scale, std::sqrt(20.0 / 50.0));
+  EXPECT_EQ(find_case(s, "ng_N1")->start_from, "ng_N2");
+  EXPECT_EQ(find_case(s, "centrifugal+coriolis_N10_L7")->start_from, "ng_N10");
+  EXPECT_EQ(c->start_from, "centrifugal+coriolis_N10_L4");
+  EXPECT_EQ(c->start_velocity_scale, 1.0);
 
   const auto q = sweep::load_sweep(source_dir / "examples/paper/sweep-quick.toml");
   EXPECT_EQ(q.cases.size(), 21u);
@@ -157,15 +167,19 @@ TEST(SweepPlan, OnlyKeepsTheMatchingCasesAndTheirPacking) {
   fs::remove_all(dir);
   const auto plan = sweep::plan_sweep(s, dir, {1, false});
   ASSERT_EQ(plan.tasks.size(), 67u);  // the shared packing and 66 cases
-  const auto only = sweep::only_cases(plan, {"ng_N50", "*coriolis_N50_L[67]"});
+  // A case comes with the unfinished cases it starts from, down to the packing.
+  const auto only = sweep::only_cases(plan, {"ng_N50", "*coriolis_N20_L6"});
   std::vector<std::string> names;
   for (const auto& t : only.tasks) names.push_back(t.name);
-  ASSERT_EQ(names.size(), 4u);
+  const std::vector<std::string> expected{"packing-" + sweep::packing_id(s.cases[0].c), "ng_N50", "ng_N20",
+                                          "centrifugal+coriolis_N20_L7", "centrifugal+coriolis_N20_L6"};
+  EXPECT_EQ(names, expected);
   EXPECT_EQ(only.tasks[0].kind, sweep::Task::Kind::packing);
-  EXPECT_EQ(names[1], "centrifugal+coriolis_N50_L6");
-  EXPECT_EQ(names[2], "centrifugal+coriolis_N50_L7");
-  EXPECT_EQ(names[3], "ng_N50");
-  for (std::size_t t = 1; t < only.tasks.size(); ++t) EXPECT_EQ(only.tasks[t].depends_on, 0) << names[t];
+  for (std::size_t t = 1; t < only.tasks.size(); ++t) EXPECT_EQ(only.tasks[t].depends_on, static_cast<int>(t) - 1) << names[t];
+  const auto& l6 = only.tasks.back().args;
+  const auto start = std::find(l6.begin(), l6.end(), "run.start_state=" + sweep::toml_string((dir / "centrifugal+coriolis_N20_L7/state.bin").string()));
+  EXPECT_NE(start, l6.end());
+  EXPECT_NE(std::find(l6.begin(), l6.end(), "run.start_velocity_scale=1.0"), l6.end());
   try {
     sweep::only_cases(plan, {"nothing_*"});
     ADD_FAILURE() << "a pattern matching no case was accepted";
@@ -259,6 +273,93 @@ TEST(SweepExpansion, ErrorsNameTheSweepFileAndTheCase) {
   EXPECT_NE(two.find("2 problems"), std::string::npos) << two;
   // A sweep error is a case error: the CLI exits with status 2 before running anything.
   EXPECT_THROW(sweep::parse_sweep(head + "[sweep.cross]\n\"field.N\" = [-1]\n", file), io::CaseError);
+  fs::remove_all(dir);
+}
+
+TEST(SweepExpansion, ChainsAndStartsFromOtherCases) {
+  const fs::path dir = scratch("sweep-chain");
+  write_text(dir / "base.toml", "[field]\nN = 3\n");
+  const std::string head = "[sweep]\nbase = \"base.toml\"\n";
+  const auto s = sweep::parse_sweep(head + R"(
+[[sweep.cross]]
+"field.scenario" = "Ng"
+"field.N" = [40, 10]
+chain = "field.N"
+[[sweep.cross]]
+"field.scenario" = "centrifugal"
+"field.N" = [10, 40]
+"field.log_R_over_H0" = [6, 4, 3]
+chain = "field.log_R_over_H0"
+start_from = "ng_N{field.N}"
+[[sweep.case]]
+name = "slower"
+"field.N" = 2.5
+start_from = "ng_N10"
+"run.start_velocity_scale" = 0.3
+)", dir / "sweep.toml");
+  auto from = [&](const std::string& name) { return find_case(s, name)->start_from; };
+  auto scale = [&](const std::string& name) { return find_case(s, name)->start_velocity_scale; };
+  EXPECT_EQ(from("ng_N40"), "");
+  EXPECT_EQ(from("ng_N10"), "ng_N40");
+  EXPECT_DOUBLE_EQ(scale("ng_N10"), 0.5);  // sqrt(10 / 40)
+  EXPECT_EQ(from("centrifugal_N40_L6"), "ng_N40");
+  EXPECT_EQ(from("centrifugal_N40_L4"), "centrifugal_N40_L6");  // the list's order, not the values'
+  EXPECT_EQ(from("centrifugal_N10_L3"), "centrifugal_N10_L4");
+  EXPECT_EQ(scale("centrifugal_N10_L3"), 1.0);
+  EXPECT_EQ(from("slower"), "ng_N10");
+  EXPECT_EQ(scale("slower"), 0.3);  // given, so not sqrt(N / N_from)
+
+  const fs::path file = dir / "sweep.toml";
+  auto error = [&](const std::string& body) { return sweep_error(head + body, file); };
+  EXPECT_NE(error("[sweep.cross]\n\"field.N\" = [1, 2]\nchain = \"field.n\"\n").find("chain: \"field.n\" is not a key"),
+            std::string::npos);
+  EXPECT_NE(error("[sweep.cross]\n\"field.N\" = [1, 2]\nstart_from = \"ng_N{field.N}\"\n").find("no case named \"ng_N1\""),
+            std::string::npos);
+  EXPECT_NE(error("[sweep.cross]\n\"field.N\" = [1, 2]\nstart_from = \"N{field.slope_deg}\"\n").find("{field.slope_deg} is not a key"),
+            std::string::npos);
+  EXPECT_NE(error("[sweep.cross]\n\"field.N\" = [1, 2]\nstart_from = \"N{field.N\"\n").find("without its"), std::string::npos);
+  EXPECT_NE(error("[[sweep.case]]\nname = \"a\"\nstart_from = \"b\"\n[[sweep.case]]\nname = \"b\"\nstart_from = \"a\"\n")
+                .find("leads back to itself"),
+            std::string::npos);
+  EXPECT_NE(error("[[sweep.case]]\nname = \"a\"\nchain = \"field.N\"\n").find("only for [[sweep.cross]]"), std::string::npos);
+  write_text(dir / "x.bin", "a state");
+  write_text(dir / "p.bin", "a packing");
+  EXPECT_NE(error("[[sweep.case]]\nname = \"a\"\n[[sweep.case]]\nname = \"b\"\nstart_from = \"a\"\n\"run.start_state\" = \"x.bin\"\n\"run.packing\" = \"p.bin\"\n")
+                .find("keep one"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(SweepPlan, ACaseWaitsForTheCaseItStartsFrom) {
+  const fs::path dir = scratch("sweep-plan-chain");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n[sweep.cross]\n\"field.N\" = [50, 20, 5]\nchain = \"field.N\"\n");
+  const auto s = sweep::load_sweep(dir / "sweep.toml");
+  const fs::path out = dir / "out";
+  auto plan = sweep::plan_sweep(s, out, {1, false});
+  ASSERT_EQ(plan.tasks.size(), 4u);
+  EXPECT_EQ(plan.tasks[1].depends_on, 0);  // N50 waits for the packing, N20 for N50, N5 for N20
+  EXPECT_EQ(plan.tasks[2].depends_on, 1);
+  EXPECT_EQ(plan.tasks[3].depends_on, 2);
+
+  // A finished start is not waited for: its state.bin is there. Its result is kept although it
+  // ran from rest before the sweep gave it a start (the start only shortens the transient).
+  io::Case from_rest = s.cases[1].c;
+  from_rest.run.start_state = "/elsewhere/state.bin";
+  write_text(out / "N50/summary.json", fake_summary(s.cases[0].c, 0.1, 1.0).dump());
+  write_text(out / "N20/summary.json", fake_summary(from_rest, 0.1, 1.0).dump());
+  EXPECT_THROW(sweep::plan_sweep(s, out, {1, false}), sweep::SweepError);  // no N20/state.bin yet
+  try {
+    sweep::plan_sweep(s, out, {1, false});
+  } catch (const sweep::SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("--force --only N20"), std::string::npos) << e.what();
+  }
+  write_text(out / "N20/state.bin", "a state");
+  plan = sweep::plan_sweep(s, out, {1, false});
+  EXPECT_EQ(plan.finished, (std::vector<std::string>{"N50", "N20"}));
+  ASSERT_EQ(plan.tasks.size(), 2u);
+  EXPECT_EQ(plan.tasks[1].name, "N5");
+  EXPECT_EQ(plan.tasks[1].depends_on, 0);  // the packing only
   fs::remove_all(dir);
 }
 
@@ -499,6 +600,35 @@ TEST(SweepRun, ResumeSkipsFinishedCasesAndRerunsABrokenOne) {
   for (auto* j : {&resumed, &original})
     for (const char* k : timing_keys) j->erase(k);
   EXPECT_EQ(resumed, original);
+  fs::remove_all(dir);
+}
+
+TEST(SweepRun, AChainedCaseStartsFromTheFinalStateOfTheOneBefore) {
+  const fs::path dir = scratch("sweep-chain-run");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n" + tiny_set + "[sweep.cross]\n\"field.scenario\" = \"Ng\"\n\"field.N\" = [20, 5]\n"
+                                     "chain = \"field.N\"\n");
+  const fs::path out = dir / "out";
+  const std::string cmd = std::string(CENTRIDEM_EXE) + " sweep " + (dir / "sweep.toml").string() + " --out " +
+                          out.string() + " --jobs 2 --threads 1 --no-plots";
+  ASSERT_EQ(run_command(cmd, dir / "run.log"), 0) << read_text(dir / "run.log");
+  const auto j = nlohmann::json::parse(read_text(out / "ng_N5/summary.json"));
+  const toml::table recorded = toml::parse(j["case_toml"].get<std::string>());
+  const auto run = recorded["run"];
+  EXPECT_EQ(run["start_state"].value<std::string>(), (out / "ng_N20/state.bin").string());
+  EXPECT_DOUBLE_EQ(*run["start_velocity_scale"].value<double>(), 0.5);  // sqrt(5 / 20)
+  // Started from the N = 20 flow, the N = 5 one is moving at its first step; from rest it is not.
+  const auto first_u = [&](const std::string& c) {
+    std::istringstream in(read_text(out / c / "timeseries.csv"));
+    std::string head, row;
+    while (std::getline(in, head) && head.rfind('#', 0) == 0) {
+    }
+    std::getline(in, row);
+    const auto names = sweep::split_csv_line(head), cells = sweep::split_csv_line(row);
+    const auto at = std::find(names.begin(), names.end(), "surface_velocity");
+    return at == names.end() ? -1.0 : std::stod(cells[static_cast<std::size_t>(at - names.begin())]);
+  };
+  EXPECT_GT(first_u("ng_N5"), 2 * first_u("ng_N20")) << "ng_N5 did not start from ng_N20's flow";
   fs::remove_all(dir);
 }
 

@@ -183,6 +183,8 @@ void write_manifest(const Sweep& s, const Plan& plan, const fs::path& dir, const
                      {"origin", c.origin},
                      {"params", params},
                      {"overrides", c.overrides},
+                     {"start_from", c.start_from},
+                     {"start_velocity_scale", c.start_velocity_scale},
                      {"packing", i < plan.packing_of.size() && !plan.packing_of[i].empty()
                                      ? json(fs::relative(plan.packing_of[i], dir).string())
                                      : json(c.c.run.packing)}});

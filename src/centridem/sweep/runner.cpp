@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -40,13 +41,14 @@ std::string read_text(const fs::path& p) {
   return buf.str();
 }
 
-// The case as run, without the keys a sweep chooses per machine (threads, packing path).
+// The case as run, without the keys a sweep chooses per machine (threads, packing path) and
+// without its start: a start state only shortens the transient, which the steady-state
+// detector leaves out of the measurement.
 std::optional<std::string> comparable_case(const std::string& toml_text) {
   try {
     toml::table t = toml::parse(toml_text);
     if (auto* run = t["run"].as_table()) {
-      run->erase("threads");
-      run->erase("packing");
+      for (const char* key : {"threads", "packing", "start_state", "start_velocity_scale"}) run->erase(key);
     }
     std::ostringstream os;
     os << t;
@@ -175,6 +177,9 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
   p.packing_of.resize(s.cases.size());
   std::vector<Task> packings, cases;
   std::map<std::string, int> packing_task;  // id -> index in packings, -1 = reuse the file
+  std::map<std::string, std::size_t> case_task;  // name -> index in cases
+  std::vector<std::pair<std::size_t, std::string>> waits_for;  // index in cases, the case it starts from
+  std::set<std::string> finished;
   const std::string threads = fmt::format("run.threads={}", o.threads);
   for (std::size_t i = 0; i < s.cases.size(); ++i) {
     const SweepCase& sc = s.cases[i];
@@ -186,6 +191,7 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
     const auto problem = summary_problem(case_dir, &sc.c);
     if (!problem && !o.force) {
       p.finished.push_back(sc.name);
+      finished.insert(sc.name);
       continue;
     }
     // An interrupted run of this very case continues from its checkpoint.
@@ -223,12 +229,31 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
       }
       t.depends_on = it->second;
     }
+    if (!sc.start_from.empty()) {
+      std::string scale = fmt::format("{}", sc.start_velocity_scale);
+      if (scale.find_first_of(".e") == std::string::npos) scale += ".0";
+      t.args.insert(t.args.end(), {"--set", "run.start_state=" + toml_string((dir / sc.start_from / "state.bin").string()),
+                                   "--set", "run.start_velocity_scale=" + scale});
+    }
     t.args.insert(t.args.end(), {"--out", case_dir.string(), "--force"});
     if (resume) {
       t.fallback_args = std::move(t.args);
       t.args = {"run", "--resume", case_dir.string()};
     }
+    if (!sc.start_from.empty()) waits_for.emplace_back(cases.size(), sc.start_from);
+    case_task.emplace(sc.name, cases.size());
     cases.push_back(std::move(t));
+  }
+  // A case that starts from another waits for it; that one waits for the packing.
+  for (const auto& [k, from] : waits_for) {
+    if (finished.count(from)) {
+      if (!fs::exists(dir / from / "state.bin"))
+        throw SweepError(fmt::format("case {} starts from the final state of {}, which is finished but has no {}: "
+                                     "rerun it with --force --only {}",
+                                     cases[k].name, from, (dir / from / "state.bin").string(), from));
+      continue;
+    }
+    cases[k].depends_on = static_cast<int>(packings.size() + case_task.at(from));
   }
   p.tasks = std::move(packings);
   p.tasks.insert(p.tasks.end(), std::make_move_iterator(cases.begin()), std::make_move_iterator(cases.end()));
@@ -347,8 +372,11 @@ std::optional<std::size_t> Scheduler::next() {
     if (dep >= 0 && state_[static_cast<std::size_t>(dep)] != State::finished) continue;
     if (dep >= 0 && !results_[static_cast<std::size_t>(dep)].ok) {
       state_[i] = State::running;
+      const Task& before = plan_.tasks[static_cast<std::size_t>(dep)];
       const std::string& why = results_[static_cast<std::size_t>(dep)].error;
-      finish(i, {false, why == "interrupted" ? why : "its packing failed: " + why, 0, 0});
+      const std::string what = before.kind == Task::Kind::packing ? "its packing failed: "
+                                                                  : "it starts from " + before.name + ", which failed: ";
+      finish(i, {false, why == "interrupted" ? why : what + why, 0, 0});
       continue;
     }
     state_[i] = State::running;
@@ -421,8 +449,9 @@ Plan only_cases(const Plan& plan, const std::vector<std::string>& patterns) {
   for (std::size_t t = 0; t < plan.tasks.size(); ++t) {
     const Task& task = plan.tasks[t];
     if (task.kind != Task::Kind::case_run || !wanted(task.name)) continue;
-    keep[t] = true;
-    if (task.depends_on >= 0) keep[static_cast<std::size_t>(task.depends_on)] = true;
+    for (int k = static_cast<int>(t); k >= 0 && !keep[static_cast<std::size_t>(k)];
+         k = plan.tasks[static_cast<std::size_t>(k)].depends_on)
+      keep[static_cast<std::size_t>(k)] = true;  // with what it waits for: its start, their packing
   }
   Plan out = plan;
   out.tasks.clear();

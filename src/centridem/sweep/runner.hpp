@@ -26,7 +26,7 @@ struct Task {
   std::vector<std::string> fallback_args;
   std::filesystem::path out;      // the case folder, or the packing file
   std::filesystem::path log;      // stdout and stderr of the child
-  int depends_on = -1;            // the packing task this case waits for
+  int depends_on = -1;            // the task this one waits for: the case it starts from, or its packing
 };
 nlohmann::json to_json(const Task&);
 Task task_from_json(const nlohmann::json&);
@@ -43,10 +43,12 @@ struct PlanOptions {
   bool force = false;     // rerun finished cases and rebuild packings
 };
 // `exe`-independent: the arguments are those of `centridem run` / `centridem sweep-packing`.
+// A case with start_from gets run.start_state = DIR/<start_from>/state.bin and waits for that
+// case when it is not finished. Throws SweepError when a finished start has no state.bin.
 Plan plan_sweep(const Sweep&, const std::filesystem::path& dir, const PlanOptions&);
 
 // The plan cut down to the cases whose names match one of the shell patterns (fnmatch: *, ?,
-// [...]), with the packings they need; the rest of the sweep is left for a later run. Throws
+// [...]), with the unfinished cases they start from and the packings they need; the rest of the sweep is left for a later run. Throws
 // io::CaseError when no case to run matches.
 Plan only_cases(const Plan&, const std::vector<std::string>& patterns);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
@@ -143,15 +144,63 @@ Params read_overrides(const toml::table& t, const std::string& where, const fs::
   return out;
 }
 
-// Every combination of one value per key, the first key varying slowest.
-std::vector<Params> cross(const toml::table& block, const std::string& where, const fs::path& folder, Collector& errs) {
+// The sweep keys of a block or explicit case that are not case keys.
+const std::set<std::string> start_keys{"start_from", "chain"};
+
+// A string-valued sweep key of a block or case ("" when absent).
+std::string sweep_string(const toml::table& t, const char* key, const std::string& where, Collector& errs) {
+  const toml::node* n = t.get(key);
+  if (!n) return "";
+  if (auto v = n->value<std::string>(); v && !v->empty()) return *v;
+  errs.add(where, fmt::format("{}: expected a non-empty string", key));
+  return "";
+}
+
+// start_from with "{key}" replaced by the case's own value of that key, as in its name:
+// "ng_N{field.N}" -> "ng_N50".
+std::string expand_start_from(const std::string& pattern, const Params& params, const std::string& where,
+                              Collector& errs) {
+  std::string out;
+  for (std::size_t k = 0; k < pattern.size();) {
+    if (pattern[k] != '{') {
+      out += pattern[k++];
+      continue;
+    }
+    const auto close = pattern.find('}', k);
+    if (close == std::string::npos) {
+      errs.add(where, fmt::format("start_from \"{}\": a '{{' without its '}}'", pattern));
+      return "";
+    }
+    const std::string key = pattern.substr(k + 1, close - k - 1);
+    const auto it = std::find_if(params.begin(), params.end(), [&](const auto& p) { return p.first == key; });
+    if (it == params.end()) {
+      errs.add(where, fmt::format("start_from \"{}\": {{{}}} is not a key this block or case gives", pattern, key));
+      return "";
+    }
+    out += filesystem_safe(value_label(it->second));
+    k = close + 1;
+  }
+  return out;
+}
+
+struct Combo {
+  Params params;
+  std::string start_from;  // the case whose final state this one starts from ("" = from rest)
+};
+
+// Every combination of one value per key, the first key varying slowest. With `chain = KEY`,
+// each case starts from the one before it along KEY (the first from `start_from`, if given).
+std::vector<Combo> cross(const toml::table& block, const std::string& where, const fs::path& folder, Collector& errs) {
   std::vector<std::pair<std::string, const toml::node*>> flat;
   flatten(block, "", flat);
+  std::erase_if(flat, [](const auto& kv) { return start_keys.count(kv.first) > 0; });
   std::sort(flat.begin(), flat.end(), [](const auto& a, const auto& b) { return key_before(a.first, b.first); });
   if (flat.empty()) {
     errs.add(where, "has no keys to cross");
     return {};
   }
+  const std::string start_from = sweep_string(block, "start_from", where, errs);
+  const std::string chain = sweep_string(block, "chain", where, errs);
   std::vector<std::pair<std::string, std::vector<std::string>>> axes;
   for (const auto& [key, node] : flat) {
     if (!check_key(key, where, errs)) continue;
@@ -169,18 +218,73 @@ std::vector<Params> cross(const toml::table& block, const std::string& where, co
     }
     axes.emplace_back(key, std::move(values));
   }
-  std::vector<Params> out{{}};
+  std::vector<Params> combos{{}};
   for (const auto& [key, values] : axes) {
     std::vector<Params> next;
-    for (const auto& p : out)
+    for (const auto& p : combos)
       for (const auto& v : values) {
         Params q = p;
         q.emplace_back(key, v);
         next.push_back(std::move(q));
       }
-    out = std::move(next);
+    combos = std::move(next);
+  }
+  const auto chain_axis = std::find_if(axes.begin(), axes.end(), [&](const auto& a) { return a.first == chain; });
+  if (!chain.empty() && chain_axis == axes.end())
+    errs.add(where, fmt::format("chain: \"{}\" is not a key of this block", chain));
+  std::vector<Combo> out;
+  for (auto& p : combos) {
+    std::string from = start_from.empty() ? "" : expand_start_from(start_from, p, where, errs);
+    Combo c{std::move(p), std::move(from)};
+    if (chain_axis != axes.end()) {
+      auto& value = std::find_if(c.params.begin(), c.params.end(), [&](const auto& kv) { return kv.first == chain; })->second;
+      const auto& values = chain_axis->second;
+      const auto at = std::find(values.begin(), values.end(), value);
+      if (at != values.begin()) {
+        const std::string own = value;
+        value = *(at - 1);
+        c.start_from = case_name(c.params);
+        value = own;
+      }
+    }
+    out.push_back(std::move(c));
   }
   return out;
+}
+
+// Checks every start_from against the sweep's cases and sets its velocity scale.
+void link_starts(Sweep& s, Collector& errs) {
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < s.cases.size(); ++i) index.emplace(s.cases[i].name, i);
+  for (SweepCase& sc : s.cases) {
+    if (sc.start_from.empty()) continue;
+    const std::string where = fmt::format("case {} ({})", sc.name, sc.origin);
+    const auto it = index.find(sc.start_from);
+    if (it == index.end()) {
+      errs.add(where, fmt::format("start_from: no case named \"{}\" in this sweep", sc.start_from));
+      continue;
+    }
+    if (!sc.c.run.start_state.empty()) {
+      errs.add(where, "start_from and run.start_state both give the start: keep one");
+      continue;
+    }
+    const io::Case& from = s.cases[it->second].c;
+    const bool scale_given = std::any_of(sc.params.begin(), sc.params.end(),
+                                         [](const auto& p) { return p.first == "run.start_velocity_scale"; }) ||
+                             std::any_of(s.set.begin(), s.set.end(),
+                                         [](const auto& p) { return p.first == "run.start_velocity_scale"; });
+    sc.start_velocity_scale = scale_given ? sc.c.run.start_velocity_scale : std::sqrt(sc.c.field.N / from.field.N);
+  }
+  for (const SweepCase& sc : s.cases) {  // a start must not lead back to the case itself
+    std::string at = sc.start_from;
+    for (std::size_t steps = 0; !at.empty() && index.count(at); ++steps) {
+      if (at == sc.name || steps > s.cases.size()) {
+        errs.add(fmt::format("case {} ({})", sc.name, sc.origin), "start_from: its chain of starts leads back to itself");
+        break;
+      }
+      at = s.cases[index.at(at)].start_from;
+    }
+  }
 }
 
 }  // namespace
@@ -247,7 +351,7 @@ Sweep parse_sweep(const std::string& text, const fs::path& file) {
     else errs.add("sweep.set", "expected a table of case keys");
   }
 
-  std::vector<std::tuple<std::string, Params, std::string>> raw;  // origin, params, explicit name
+  std::vector<std::tuple<std::string, Params, std::string, std::string>> raw;  // origin, params, explicit name, start_from
   if (const toml::node* c = sw->get("cross")) {
     std::vector<const toml::table*> blocks;
     if (const auto* t = c->as_table()) blocks.push_back(t);
@@ -261,8 +365,8 @@ Sweep parse_sweep(const std::string& text, const fs::path& file) {
     }
     for (std::size_t b = 0; b < blocks.size(); ++b) {
       const std::string origin = fmt::format("cross block {}", b + 1);
-      for (auto& p : cross(*blocks[b], origin == "cross block 1" && blocks.size() == 1 ? "sweep.cross" : origin, folder, errs))
-        raw.emplace_back(origin, std::move(p), "");
+      for (auto& c : cross(*blocks[b], origin == "cross block 1" && blocks.size() == 1 ? "sweep.cross" : origin, folder, errs))
+        raw.emplace_back(origin, std::move(c.params), "", std::move(c.start_from));
     }
   }
   if (const toml::node* c = sw->get("case")) {
@@ -280,18 +384,23 @@ Sweep parse_sweep(const std::string& text, const fs::path& file) {
         if (auto v = n->value<std::string>(); v && !v->empty() && filesystem_safe(*v) == *v) name = *v;
         else errs.add(origin, "name: expected a non-empty string of letters, digits and + . _ = - ,");
       }
-      raw.emplace_back(origin, read_overrides(*t, origin, folder, errs, {"name"}), name);
+      if (t->get("chain")) errs.add(origin, "chain: only for [[sweep.cross]] blocks; give an explicit case its start_from");
+      Params params = read_overrides(*t, origin, folder, errs, {"name", "start_from", "chain"});
+      std::string from = sweep_string(*t, "start_from", origin, errs);
+      if (!from.empty()) from = expand_start_from(from, params, origin, errs);
+      raw.emplace_back(origin, std::move(params), name, std::move(from));
     }
   }
   if (raw.empty() && errs.errors.empty())
     errs.add("sweep", "no cases: give [sweep.cross] lists or [[sweep.case]] tables");
 
   std::map<std::string, std::string> seen;  // name -> origin
-  for (auto& [origin, params, name] : raw) {
+  for (auto& [origin, params, name, start_from] : raw) {
     SweepCase sc;
     sc.origin = origin;
     sc.params = params;
     sc.name = name.empty() ? case_name(params) : name;
+    sc.start_from = start_from;
     for (const auto& [k, v] : s.set) sc.overrides.push_back(k + "=" + v);
     for (const auto& [k, v] : params) sc.overrides.push_back(k + "=" + v);
     if (auto [it, fresh] = seen.emplace(sc.name, origin); !fresh) {
@@ -307,6 +416,7 @@ Sweep parse_sweep(const std::string& text, const fs::path& file) {
     }
     s.cases.push_back(std::move(sc));
   }
+  link_starts(s, errs);
   if (!errs.errors.empty()) {
     std::string msg = fmt::format("{}: {} problem{} found before running anything:", source, errs.errors.size(),
                                   errs.errors.size() == 1 ? "" : "s");

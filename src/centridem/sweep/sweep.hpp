@@ -23,6 +23,11 @@ struct SweepCase {
   std::vector<std::pair<std::string, std::string>> params;
   std::vector<std::string> overrides;  // "section.key=value" on the base: [sweep.set] first, then params
   io::Case c;                          // the validated case
+  // The case whose final flowing state (state.bin) this one starts from; "" = from rest. The
+  // state's velocities and spins are scaled by start_velocity_scale: sqrt(N / N_from), the
+  // Bagnold scaling at a fixed inertial number, unless run.start_velocity_scale is given.
+  std::string start_from;
+  double start_velocity_scale = 1;
 };
 
 struct Sweep {
