@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -19,6 +20,8 @@
 #include "centridem/sweep/report.hpp"
 #include "centridem/sweep/runner.hpp"
 #include "centridem/sweep/sweep.hpp"
+#include "centridem/theory/curvature.hpp"
+#include "centridem/theory/mu_i.hpp"
 
 namespace fs = std::filesystem;
 using namespace centridem;
@@ -515,7 +518,7 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") == 0) {
     const std::string cmd = "/usr/bin/python3 " + (source_dir / "tools/plot_study.py").string() + " " + out.string();
     ASSERT_EQ(run_command(cmd, dir / "plot.log"), 0) << read_text(dir / "plot.log");
-    for (const char* f : {"fig06_profiles", "fig07_flow_height", "fig08_inertial_number", "fig09_surface_velocity",
+    for (const char* f : {"fig03_theory", "fig05_snapshot", "fig13_coriolis_slowdown", "fig06_profiles", "fig07_flow_height", "fig08_inertial_number", "fig09_surface_velocity",
                           "fig10_surface_velocity_R", "fig11_basal_force", "fig12_mu_eff"})
       EXPECT_TRUE(fs::exists(out / "figures" / (std::string(f) + ".png"))) << f;
   }
@@ -531,6 +534,59 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   EXPECT_EQ(sweep::base64("Man"), "TWFu");
   EXPECT_EQ(sweep::base64("Ma"), "TWE=");
   EXPECT_EQ(sweep::base64("M"), "TQ==");
+  fs::remove_all(dir);
+}
+
+// The columns collect works out from pairs of cases and the theory: the Coriolis slow-down
+// (centrifugal minus centrifugal+coriolis at the same N and radius), what the models predict
+// for it, the field's curvature over the box; and the slow-down's decay exponent in R/h.
+TEST(SweepCollect, CoriolisSlowDownAndCurvatureFromThePairedCases) {
+  const fs::path dir = scratch("sweep-collect-pairs");
+  write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
+                                     "\"\n[[sweep.cross]]\n\"field.scenario\" = [\"centrifugal\", \"centrifugal+coriolis\"]\n"
+                                     "\"field.N\" = 10\n\"field.log_R_over_H0\" = [3, 5, 7]\n");
+  const auto s = sweep::load_sweep(dir / "sweep.toml");
+  const fs::path out = dir / "out";
+  sweep::write_manifest(s, sweep::plan_sweep(s, out, {1, false}), out, {{"jobs", 1}});
+  const double d = s.cases[0].c.material.diameter, h_d = 10.0, slope = 24 * std::numbers::pi / 180;
+  auto R_over_h = [](double L) { return std::exp(L) * 0.9; };
+  for (const auto& c : s.cases) {
+    const bool coriolis = c.c.field.scenario == Scenario::centrifugal_coriolis;
+    const double x = R_over_h(c.c.field.log_R_over_H0);
+    auto j = fake_summary(c.c, coriolis ? 0.05 : 0.1, coriolis ? 2.0 - 0.8 * std::pow(x, -0.4) : 2.0);
+    j["R_over_h"] = x;
+    j["R"] = x * h_d * d;
+    j["omega"] = std::sqrt(10 * 9.81 / j["R"].get<double>());
+    j["surface_velocity_error"] = coriolis ? 0.003 : 0.004;
+    write_text(out / c.name / "summary.json", j.dump(2));
+  }
+  const auto c = sweep::collect(out);
+  ASSERT_EQ(c.ok, 6u);
+  const auto rows = read_results(out / "results.csv");
+  for (const auto& r : rows) {
+    const double x = std::stod(r.at("R_over_h")), R = x * h_d * d;
+    const auto curvature = theory::curvature_figures(R, h_d * d, s.cases[0].c.domain.length_x_d * d, slope);
+    EXPECT_NEAR(std::stod(r.at("acf_deviation_deg")),
+                std::max(curvature.deviation_downslope_end, curvature.deviation_upslope_end) * 180 / std::numbers::pi, 1e-12);
+    EXPECT_NEAR(std::stod(r.at("acf_change_along_flume")), curvature.change_along_flume, 1e-15);
+    if (r.at("scenario") == "centrifugal") {
+      EXPECT_EQ(r.at("delta_u_over_u_star"), "");
+      continue;
+    }
+    EXPECT_NEAR(std::stod(r.at("delta_u_over_u_star")), 0.8 * std::pow(x, -0.4), 1e-12);  // u* = 1
+    EXPECT_NEAR(std::stod(r.at("delta_u_over_u_star_error")), 0.005, 1e-12);             // hypot(0.003, 0.004)
+    theory::FlowParams fp{h_d * d, d, 0.58, slope, 10 * 9.81, std::sqrt(10 * 9.81 / R), 1};
+    for (const auto m : theory::all_coriolis_models) {
+      const std::string name(theory::to_string(m));
+      EXPECT_NEAR(std::stod(r.at("delta_u_over_u_star_" + name)), -theory::delta_u_coriolis(m, 0.1, fp), 1e-9) << name;
+      EXPECT_NEAR(std::stod(r.at("u_surface_over_u_star_" + name)), theory::coriolis_velocity(m, fp.h, 0.1, fp), 1e-9) << name;
+    }
+  }
+  const auto j = nlohmann::json::parse(read_text(out / "exponents.json"));
+  ASSERT_EQ(j["delta_u_decay"].size(), 1u);
+  EXPECT_NEAR(j["delta_u_decay"][0]["exponent"].get<double>(), -0.4, 1e-9);
+  EXPECT_EQ(j["delta_u_decay"][0]["N"], 10.0);
+  EXPECT_TRUE(fs::exists(out / "theory_profiles.csv"));
   fs::remove_all(dir);
 }
 

@@ -1,8 +1,10 @@
-"""The study's figures (its Fig. 6 to 12) from a sweep folder.
+"""The study's figures (its Fig. 3 and 5 to 12, and the Coriolis slow-down) from a sweep folder.
 
 Usage: /usr/bin/python3 tools/plot_study.py SWEEP_DIR
 Reads SWEEP_DIR/results.csv, exponents.json and each case's profiles.csv (centridem collect
-writes the first two); writes SWEEP_DIR/figures/fig06_profiles.png ... fig12_mu_eff.png.
+writes the first two); writes SWEEP_DIR/figures/fig03_theory.png, fig05_snapshot.png, fig06_profiles.png ... fig12_mu_eff.png
+and fig13_coriolis_slowdown.png (theory_profiles.csv, also from collect, gives Fig. 3; a case's
+state.bin the snapshot).
 Every figure is drawn with whatever cases exist: a missing scenario, radius or N leaves a
 gap or a note, never an error.
 """
@@ -157,43 +159,29 @@ def fig06(folder, rows, out):
     plt.close(fig)
 
 
-def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel=None):
-    """One panel per rotating scenario, a line per N; Ng (no radius) as dashed levels."""
-    value = value or (lambda r: r.get(key))
+MODEL_STYLES = {"local": (0, (5, 2)), "article": (0, (1, 1.5)), "column": (0, (6, 2, 1, 2))}
 
-    def error(r):  # block-average error bars, when the runs give them
-        e = r.get(key + "_error") if key else None
-        return e if isinstance(e, float) else 0.0
 
+def radius_panels(axes, rows, value, error, hline=None, hlabel=None, models=None):
+    """One axis per rotating scenario present, a line per N; Ng (no radius) as dashed levels.
+    models: for centrifugal+coriolis, {model: value(row)} drawn as thin lines per N."""
     rot = [s for s in ROTATING if by_scenario(rows, s)]
     ng = by_scenario(rows, "Ng")
     colours = n_colours(rows)
-    if not rot and not ng:
-        return empty_figure(out, title)
-    if not rot:  # only Ng: no radius to plot against
-        fig, ax = plt.subplots(figsize=(5, 4))
-        pts = sorted((r["N"], value(r)) for r in ng if value(r) is not None)
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "ks-", label="Ng")
-        n_axis(ax, ng)
-        ax.set_ylabel(ylabel)
-        if hline is not None:
-            ax.axhline(hline, color="grey", ls=":", label=hlabel)
-        ax.legend(fontsize=8)
-        fig.suptitle(title + " (Ng only: against N)")
-        fig.tight_layout()
-        fig.savefig(out, dpi=110)
-        plt.close(fig)
-        return
-    fig, axes = plt.subplots(1, len(rot), figsize=(5 * len(rot), 4), squeeze=False, sharey=True)
     for c, scen in enumerate(rot):
-        ax = axes[0][c]
+        ax = axes[c]
         sel = by_scenario(rows, scen)
         for n in sorted({r["N"] for r in sel}):
-            pts = sorted((r["R_over_h"], value(r), error(r)) for r in sel if r["N"] == n
-                         and isinstance(r.get("R_over_h"), float) and value(r) is not None)
-            if pts:
-                ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts], fmt="-",
-                            marker=MARKERS[scen], color=colours[n], label=f"N = {n:g}", capsize=2)
+            at_n = sorted((r for r in sel if r["N"] == n and isinstance(r.get("R_over_h"), float) and value(r) is not None),
+                          key=lambda r: r["R_over_h"])
+            if at_n:
+                ax.errorbar([r["R_over_h"] for r in at_n], [value(r) for r in at_n], yerr=[error(r) for r in at_n],
+                            fmt="-", marker=MARKERS[scen], color=colours[n], label=f"N = {n:g}", capsize=2)
+            for model, predicted in (models or {}).items() if scen == "centrifugal+coriolis" else []:
+                pts = [(r["R_over_h"], predicted(r)) for r in at_n if predicted(r) is not None]
+                if pts:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colours[n], lw=0.9, ls=MODEL_STYLES[model],
+                            label=f"{model} model" if n == min(r["N"] for r in sel) else None)
         for r in ng:
             if value(r) is not None:
                 ax.axhline(value(r), color=colours.get(r["N"], "k"), ls="--", lw=0.8)
@@ -202,8 +190,171 @@ def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel
         ax.set_xscale("log")
         ax.set_xlabel("R / h")
         ax.set_title(scen + ("  (dashed: Ng)" if ng else ""), fontsize=10)
+        ax.legend(fontsize=6)
+    return rot
+
+
+def block_error(key):
+    def error(r):  # block-average error bars, when the runs give them
+        e = r.get(key + "_error") if key else None
+        return e if isinstance(e, float) else 0.0
+    return error
+
+
+def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel=None, models=None, second=None):
+    """Against R/h, one panel per rotating scenario; `second` = (key, ylabel) adds a row below.
+    With Ng cases only, against N instead."""
+    panels = [(key, ylabel, value or (lambda r: r.get(key)), hline, hlabel, models)]
+    if second:
+        panels.append((second[0], second[1], lambda r: r.get(second[0]), None, None, None))
+    rot = [s for s in ROTATING if by_scenario(rows, s)]
+    ng = by_scenario(rows, "Ng")
+    if not rot and not ng:
+        return empty_figure(out, title)
+    if not rot:  # only Ng: no radius to plot against
+        fig, axes = plt.subplots(len(panels), 1, figsize=(5, 4 * len(panels)), squeeze=False)
+        for ax, (k, label, val, hl, hll, _) in zip(axes[:, 0], panels):
+            pts = sorted((r["N"], val(r)) for r in ng if val(r) is not None)
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "ks-", label="Ng")
+            n_axis(ax, ng)
+            ax.set_ylabel(label)
+            if hl is not None:
+                ax.axhline(hl, color="grey", ls=":", label=hll)
+            ax.legend(fontsize=8)
+        fig.suptitle(title + " (Ng only: against N)")
+        fig.tight_layout()
+        fig.savefig(out, dpi=110)
+        plt.close(fig)
+        return
+    fig, axes = plt.subplots(len(panels), len(rot), figsize=(5 * len(rot), 4 * len(panels)), squeeze=False, sharey="row")
+    for row, (k, label, val, hl, hll, mod) in enumerate(panels):
+        radius_panels(axes[row], rows, val, block_error(k), hl, hll, mod)
+        axes[row][0].set_ylabel(label)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def fig03(folder, out):
+    """The theory's profiles (written by centridem collect from the theory module)."""
+    path = folder / "theory_profiles.csv"
+    if not path.exists():
+        return empty_figure(out, "Fig. 3: theory profiles", "no theory_profiles.csv (run centridem collect)")
+    t = read_profiles(path)
+    radii = sorted(set(t["R_over_h"]))
+    models = ["local", "article", "column"]
+    fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4.5), sharey=True)
+    cmap = plt.get_cmap("plasma")
+    for ax, model in zip(axes, models):
+        for k, R in enumerate(radii):
+            idx = [i for i, r in enumerate(t["R_over_h"]) if r == R]
+            ax.plot([t[model][i] for i in idx], [t["y_over_h"][i] for i in idx], color=cmap(k / len(radii)),
+                    label=f"R/h = {R:g}")
+        idx = [i for i, r in enumerate(t["R_over_h"]) if r == radii[0]]
+        ax.plot([t["bagnold"][i] for i in idx], [t["y_over_h"][i] for i in idx], "k--", label="no Coriolis (Bagnold)")
+        ax.set_title(f"{model} model", fontsize=10)
+        ax.set_xlabel("u / u*")
         ax.legend(fontsize=7)
-    axes[0][0].set_ylabel(ylabel)
+    axes[0].set_ylabel("y / h")
+    with open(path) as f:
+        header = f.readline().lstrip("# ").strip()
+    fig.suptitle("Fig. 3: Coriolis-corrected profiles of the theory (" + header.replace("u/u* against y/h at ", "") + ")",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def read_state(path):
+    """A centridem state or packing file (CDEMPK02): columns x y z vx vy vz wx wy wz radius mass, fixed."""
+    import numpy as np
+    raw = path.read_bytes()
+    if raw[:8] != b"CDEMPK02":
+        raise ValueError(f"{path}: not a centridem state file")
+    n = int(np.frombuffer(raw[8:16], dtype="<u8")[0])
+    cols = np.frombuffer(raw[16:16 + 11 * 8 * n], dtype="<f8").reshape(11, n)
+    fixed = np.frombuffer(raw[16 + 88 * n:16 + 89 * n], dtype="u1")
+    return cols, fixed
+
+
+def fig05(folder, rows, out):
+    """A flowing sample seen from the side, each particle coloured by its down-slope velocity."""
+    from matplotlib.collections import EllipseCollection
+    pick = None
+    for scen in ["centrifugal+coriolis", "centrifugal", "Ng"]:
+        sel = sorted(at_largest_radius(rows, scen), key=lambda r: -r["N"])
+        sel = [r for r in sel if (folder / r["case"] / "state.bin").exists()]
+        if sel:
+            pick = sel[0]
+            break
+    if pick is None:
+        return empty_figure(out, "Fig. 5: a flowing sample", "no finished case with its state.bin")
+    cols, fixed = read_state(folder / pick["case"] / "state.bin")
+    x, y, z, vx, r = cols[0], cols[1], cols[2], cols[3], cols[9]
+    d = 2 * float(r.mean())
+    fig, ax = plt.subplots(figsize=(6, 8))
+    order = z.argsort()  # the front (large z) drawn last, on top
+    flowing = fixed[order] == 0
+    xs, ys, rs, us = x[order] / d, y[order] / d, r[order] / d, vx[order]
+    coll = EllipseCollection(2 * rs[flowing], 2 * rs[flowing], 0, units="xy", offsets=list(zip(xs[flowing], ys[flowing])),
+                             offset_transform=ax.transData, cmap="viridis", edgecolors="none")
+    coll.set_array(us[flowing])
+    ax.add_collection(coll)
+    base = ~flowing
+    ax.add_collection(EllipseCollection(2 * rs[base], 2 * rs[base], 0, units="xy", offsets=list(zip(xs[base], ys[base])),
+                                        offset_transform=ax.transData, facecolors="0.4", edgecolors="none"))
+    ax.set_xlim(xs.min() - 1, xs.max() + 1)
+    ax.set_ylim(ys.min() - 1, ys[flowing].max() + 2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / d (down the slope; periodic)")
+    ax.set_ylabel("y / d (normal to the base)")
+    fig.colorbar(coll, ax=ax, label="u_x (m/s)", shrink=0.7)
+    radius = "" if pick["scenario"] == "Ng" else f", log(R/H0) = {pick['log_R_over_H0']:g}"
+    fig.suptitle(f"Fig. 5: {pick['case']}: {pick['scenario']}, N = {pick['N']:g}{radius}\n"
+                 "final state, seen along z (grey: the rough base)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def fig13(rows, expo, out):
+    """The Coriolis slow-down of the surface against R/h, measured and as the models predict."""
+    title = "Coriolis slow-down of the surface against R/h"
+    sel = [r for r in by_scenario(rows, "centrifugal+coriolis") if r.get("delta_u_over_u_star") is not None]
+    if not sel:
+        return empty_figure(out, title, "no centrifugal+coriolis case with its centrifugal pair")
+    colours = n_colours(rows)
+    decay = {f["N"]: f for f in expo.get("delta_u_decay", [])}
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    for n in sorted({r["N"] for r in sel}):
+        at_n = sorted((r for r in sel if r["N"] == n), key=lambda r: r["R_over_h"])
+        xs = [r["R_over_h"] for r in at_n]
+        f = decay.get(n)
+        label = f"N = {n:g}" + (f": (R/h)^{f['exponent']:.2f}" + (f" ± {f['error']:.2f}" if f.get("error") else "") if f else "")
+        ax[0].errorbar(xs, [r["delta_u_over_u_star"] for r in at_n],
+                       yerr=[r.get("delta_u_over_u_star_error") or 0 for r in at_n], fmt="^", color=colours[n],
+                       label=label, capsize=2)
+        if f:
+            ax[0].plot(xs, [f["prefactor"] * x ** f["exponent"] for x in xs], "-", color=colours[n], lw=0.8)
+        for model in ["local", "article", "column"]:
+            pts = [(r["R_over_h"], r.get("delta_u_over_u_star_" + model)) for r in at_n]
+            pts = [p for p in pts if p[1] is not None]
+            if pts:
+                ax[1].plot([p[0] for p in pts], [p[1] for p in pts], color=colours[n], ls=MODEL_STYLES[model],
+                           label=f"{model}" if n == min(r["N"] for r in sel) else None)
+    ax[0].set_xscale("log")
+    ax[0].set_yscale("log")
+    ax[0].set_xlabel("R / h")
+    ax[0].set_ylabel("Δu / u* = (u(h)[centrifugal] - u(h)[+Coriolis]) / u*")
+    ax[0].set_title("measured, with the power-law fit per N (the study: -0.3; constant I: -0.5)", fontsize=8)
+    ax[0].legend(fontsize=7)
+    ax[1].axhline(0, color="grey", lw=0.5)
+    ax[1].set_xscale("log")
+    ax[1].set_xlabel("R / h")
+    ax[1].set_ylabel("predicted Δu / u* at the centrifugal case's I")
+    ax[1].set_title("the three models, at constant I (negative: faster with Coriolis)", fontsize=8)
+    ax[1].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -302,16 +453,23 @@ def main(folder):
         return r["surface_velocity"] / r["u_star"] if r.get("surface_velocity") is not None and r.get("u_star") else None
 
     jobs = [
+        ("fig03_theory", lambda p: fig03(folder, p)),
+        ("fig05_snapshot", lambda p: fig05(folder, rows, p)),
         ("fig06_profiles", lambda p: fig06(folder, rows, p)),
-        ("fig07_flow_height", lambda p: against_radius(rows, p, "flow_height_d", "h / d", "Fig. 7: flow height against R/h")),
+        ("fig07_flow_height", lambda p: against_radius(rows, p, "flow_height_d", "h / d",
+                                                       "Fig. 7: flow height and solid fraction against R/h",
+                                                       second=("phi_star", "phi*"))),
         ("fig08_inertial_number", lambda p: fig08(rows, expo, p)),
         ("fig09_surface_velocity", lambda p: fig09(rows, expo, p)),
-        ("fig10_surface_velocity_R", lambda p: against_radius(rows, p, None, "u(h) / u*", "Fig. 10: surface velocity against R/h",
-                                                              value=u_over_ustar)),
+        ("fig10_surface_velocity_R", lambda p: against_radius(
+            rows, p, "surface_velocity", "u(h) / u*", "Fig. 10: surface velocity against R/h (thin: the models at the "
+            "centrifugal case's I)", value=u_over_ustar,
+            models={m: (lambda r, m=m: r.get("u_surface_over_u_star_" + m)) for m in ["local", "article", "column"]})),
         ("fig11_basal_force", lambda p: against_radius(rows, p, "basal_force_ratio", "f_b / (m N g)",
                                                        "Fig. 11: basal force against R/h", hline=1.0, hlabel="1")),
         ("fig12_mu_eff", lambda p: against_radius(rows, p, "mu_eff", "mu_eff", "Fig. 12: effective friction against R/h",
                                                   hline=tan_zeta, hlabel=f"tan {slope:g} deg" if slope else None)),
+        ("fig13_coriolis_slowdown", lambda p: fig13(rows, expo, p)),
     ]
     failed = 0
     for name, draw in jobs:

@@ -9,7 +9,13 @@
 #include <set>
 #include <sstream>
 
+#include <numbers>
+#include <toml++/toml.h>
+
+#include "centridem/core/constants.hpp"
 #include "centridem/io/outputs.hpp"
+#include "centridem/theory/curvature.hpp"
+#include "centridem/theory/mu_i.hpp"
 #include "centridem/version.hpp"
 
 namespace fs = std::filesystem;
@@ -151,6 +157,154 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
                    "surface_velocity_error)"}};
 }
 
+// The case keys the theory needs, read from a summary's case_toml (io::parse_case would also
+// check that the run's packing still exists, which in a copied sweep folder it may not).
+struct CaseFacts {
+  double d = std::nan(""), length_x = std::nan("");  // m
+  int sense = 1;
+};
+CaseFacts case_facts(const json& s) {
+  CaseFacts f;
+  if (!s.contains("case_toml") || !s["case_toml"].is_string()) return f;
+  try {
+    const toml::table t = toml::parse(s["case_toml"].get<std::string>());
+    f.d = t["material"]["diameter"].value_or(std::nan(""));
+    f.length_x = t["domain"]["length_x_d"].value_or(std::nan("")) * f.d;
+    f.sense = t["field"]["sense"].value_or(1);
+  } catch (const toml::parse_error&) {
+  }
+  return f;
+}
+
+// The flow of a finished case as the mu(I) theory sees it (as study::flow_params does from
+// the run itself).
+theory::FlowParams flow_of(const json& s, const CaseFacts& f) {
+  theory::FlowParams p;
+  p.d = f.d;
+  p.h = number_or_nan(s, "flow_height_d") * f.d;
+  p.phi = number_or_nan(s, "phi_star");
+  p.slope = number_or_nan(s, "slope_deg") * std::numbers::pi / 180;
+  p.g_eff = number_or_nan(s, "N") * standard_gravity;
+  p.omega = s.value("scenario", "") == "centrifugal+coriolis" ? number_or_nan(s, "omega") : 0.0;
+  p.sense = f.sense;
+  return p;
+}
+
+// Columns worked out from several cases and the theory module, beside each case's own:
+//  - rotating cases: how far the field departs from uniform over the box (PHYSICS.md
+//    section 8): the deviation of a_cf's direction at the box's ends (the larger one) and at
+//    the flow surface, deg, and the relative change of |a_cf| along the box and over the depth;
+//  - centrifugal+coriolis cases, paired with the centrifugal case of the same N and radius:
+//    the Coriolis slow-down of the surface, delta_u = u(h)[centrifugal] - u(h)[coriolis], over
+//    u* (the Coriolis case's), with its error from both cases' block errors; and what each
+//    Coriolis model predicts, at the centrifugal case's I (the flow without Coriolis), for
+//    that slow-down and for u(h)/u*.
+std::vector<std::map<std::string, json>> derived_columns(const std::vector<Row>& rows) {
+  std::vector<std::map<std::string, json>> out(rows.size());
+  auto key_of = [](const json& s) { return std::pair{number_or_nan(s, "N"), number_or_nan(s, "log_R_over_H0")}; };
+  std::map<std::pair<double, double>, const json*> centrifugal;
+  for (const Row& r : rows)
+    if (r.summary && r.summary->value("scenario", "") == "centrifugal") centrifugal[key_of(*r.summary)] = &*r.summary;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (!rows[k].summary) continue;
+    const json& s = *rows[k].summary;
+    const std::string scen = s.value("scenario", "");
+    if (scen == "Ng" || scen.empty()) continue;
+    const CaseFacts f = case_facts(s);
+    const theory::FlowParams fp = flow_of(s, f);
+    const double R = number_or_nan(s, "R");
+    if (std::isfinite(R) && R > 0 && std::isfinite(fp.h) && std::isfinite(f.length_x)) {
+      const auto c = theory::curvature_figures(R, fp.h, f.length_x, fp.slope);
+      constexpr double deg = 180 / std::numbers::pi;
+      out[k]["acf_deviation_deg"] = std::max(c.deviation_downslope_end, c.deviation_upslope_end) * deg;
+      out[k]["acf_deviation_surface_deg"] = c.deviation_surface * deg;
+      out[k]["acf_change_along_flume"] = c.change_along_flume;
+      out[k]["acf_change_over_depth"] = c.change_over_depth;
+    }
+    if (scen != "centrifugal+coriolis") continue;
+    const auto pair = centrifugal.find(key_of(s));
+    if (pair == centrifugal.end()) continue;
+    const json& cf = *pair->second;
+    const double u_star = number_or_nan(s, "u_star");
+    const double du = number_or_nan(cf, "surface_velocity") - number_or_nan(s, "surface_velocity");
+    const double e1 = number_or_nan(cf, "surface_velocity_error"), e2 = number_or_nan(s, "surface_velocity_error");
+    out[k]["delta_u"] = du;
+    out[k]["delta_u_over_u_star"] = du / u_star;
+    if (std::isfinite(e1) && std::isfinite(e2)) out[k]["delta_u_over_u_star_error"] = std::hypot(e1, e2) / u_star;
+    const double I = number_or_nan(cf, "I_fit");
+    if (!(I > 0) || !std::isfinite(fp.h) || !(fp.omega > 0)) continue;
+    out[k]["I_without_coriolis"] = I;
+    out[k]["u_surface_over_u_star_bagnold"] = theory::surface_velocity_bagnold(I, fp) / u_star;
+    for (const auto m : theory::all_coriolis_models) {
+      const std::string name(theory::to_string(m));
+      try {
+        out[k]["delta_u_over_u_star_" + name] = -theory::delta_u_coriolis(m, I, fp) / u_star;
+        out[k]["u_surface_over_u_star_" + name] = theory::coriolis_velocity(m, fp.h, I, fp) / u_star;
+      } catch (const std::exception&) {  // no steady solution of the model at this I: no prediction
+      }
+    }
+  }
+  return out;
+}
+
+// The decay of the Coriolis slow-down with the radius: delta_u/u* ~ (R/h)^e per N (the study
+// measured e = -0.3 against the -0.5 that a constant I gives).
+json delta_u_decay(const std::vector<Row>& rows, const std::vector<std::map<std::string, json>>& derived,
+                   std::string& text) {
+  std::map<double, std::tuple<std::vector<double>, std::vector<double>, std::vector<double>>> by_N;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (!rows[k].summary || !derived[k].count("delta_u_over_u_star")) continue;
+    auto& [x, y, e] = by_N[number_or_nan(*rows[k].summary, "N")];
+    x.push_back(number_or_nan(*rows[k].summary, "R_over_h"));
+    y.push_back(derived[k].at("delta_u_over_u_star").get<double>());
+    e.push_back(derived[k].count("delta_u_over_u_star_error") ? derived[k].at("delta_u_over_u_star_error").get<double>()
+                                                               : std::nan(""));
+  }
+  json fits = json::array();
+  text += "delta_u/u* ~ (R/h)^e, Coriolis slow-down of the surface (the study: -0.3 measured, -0.5 at constant I):\n";
+  for (const auto& [N, xs] : by_N) {
+    const auto& [x, y, e] = xs;
+    const auto p = fit_power_law(x, y, e);
+    if (!p) continue;
+    json f = power_law_json(*p);
+    f["quantity"] = "delta_u_over_u_star";
+    f["against"] = "R_over_h";
+    f["N"] = N;
+    fits.push_back(f);
+    text += fmt::format("  N = {:<6g} {}\n", N, format_fit(*p));
+  }
+  if (fits.empty()) text += "  (no N has paired centrifugal and Coriolis cases at 2 or more radii)\n";
+  return fits;
+}
+
+// The study's Fig. 3 from the theory module: u/u* against y/h without Coriolis (Bagnold)
+// and with each Coriolis model, at its parameters (d = 0.1 mm, h = 50 d, N = 50, phi = 0.6,
+// zeta = 24 deg, I = 0.1, compressive sense) and several radii.
+std::string theory_profiles_csv() {
+  theory::FlowParams p;
+  p.d = 1e-4;
+  p.h = 50 * p.d;
+  p.phi = 0.6;
+  p.slope = 24 * std::numbers::pi / 180;
+  constexpr double N = 50, I = 0.1;
+  p.g_eff = N * standard_gravity;
+  std::string csv = "# u/u* against y/h at d = 0.1 mm, h = 50 d, N = 50, phi = 0.6, zeta = 24 deg, I = 0.1, sense +1\n"
+                    "R_over_h,y_over_h,bagnold";
+  for (const auto m : theory::all_coriolis_models) csv += fmt::format(",{}", theory::to_string(m));
+  csv += "\n";
+  for (const double R_over_h : {20.0, 50.0, 150.0, 400.0, 1100.0}) {
+    p.omega = std::sqrt(p.g_eff / (R_over_h * p.h));
+    const double u_star = theory::u_star(p);
+    for (int k = 0; k <= 50; ++k) {
+      const double y = p.h * k / 50.0;
+      csv += fmt::format("{},{},{}", R_over_h, y / p.h, theory::bagnold_velocity(y, I, p) / u_star);
+      for (const auto m : theory::all_coriolis_models) csv += fmt::format(",{}", theory::coriolis_velocity(m, y, I, p) / u_star);
+      csv += "\n";
+    }
+  }
+  return csv;
+}
+
 }  // namespace
 
 std::vector<std::string> split_csv_line(const std::string& line) {
@@ -235,6 +389,7 @@ CollectSummary collect(const fs::path& dir) {
   CollectSummary out;
   std::vector<std::string> columns;
   std::set<std::string> have;
+  std::vector<std::map<std::string, json>> derived;
   for (Row& r : rows) {
     const auto problem = summary_problem(dir / r.name, nullptr);
     if (!problem) {
@@ -254,23 +409,39 @@ CollectSummary collect(const fs::path& dir) {
     }
   }
   out.cases = rows.size();
+  derived = derived_columns(rows);
+  for (const auto& d : derived)
+    for (const auto& [k, v] : d)
+      if (have.insert(k).second) columns.push_back(k);
 
+  // Cells appended one by one ("," + field makes GCC 12 warn falsely of an overlapping
+  // memcpy, -Wrestrict).
   std::string csv = "case,status";
-  for (const auto& k : param_keys) csv += "," + csv_field(k);
-  for (const auto& k : columns) csv += "," + csv_field(k);
+  auto add_cell = [&csv](const std::string& text) {
+    csv += ',';
+    csv += csv_field(text);
+  };
+  for (const auto& k : param_keys) add_cell(k);
+  for (const auto& k : columns) add_cell(k);
   csv += ",error\n";
-  for (const Row& r : rows) {
-    csv += csv_field(r.name) + "," + r.status;
-    for (const auto& k : param_keys) csv += "," + csv_field(r.params.count(k) ? r.params.at(k) : "");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Row& r = rows[i];
+    csv += csv_field(r.name);
+    add_cell(r.status);
+    for (const auto& k : param_keys) add_cell(r.params.count(k) ? r.params.at(k) : "");
     std::map<std::string, json> values;
     if (r.summary)
       for (auto& [k, v] : summary_columns(*r.summary)) values[k] = v;
-    for (const auto& k : columns) csv += "," + csv_field(values.count(k) ? cell(values[k]) : "");
-    csv += "," + csv_field(r.error) + "\n";
+    for (const auto& [k, v] : derived[i]) values[k] = v;
+    for (const auto& k : columns) add_cell(values.count(k) ? cell(values[k]) : "");
+    add_cell(r.error);
+    csv += '\n';
   }
   io::write_file_atomic(dir / "results.csv", csv);
   out.exponents = exponents(rows, out.text);
+  out.exponents["delta_u_decay"] = delta_u_decay(rows, derived, out.text);
   io::write_file_atomic(dir / "exponents.json", out.exponents.dump(2) + "\n");
+  io::write_file_atomic(dir / "theory_profiles.csv", theory_profiles_csv());
   return out;
 }
 

@@ -36,7 +36,10 @@ struct CollectSummary {
   std::string text;  // the exponents, as printed
 };
 // Writes DIR/results.csv and DIR/exponents.json from the case folders (those of sweep.json,
-// or every sub-folder with a summary.json when there is none). No plots: tools/plot_study.py.
+// or every sub-folder with a summary.json when there is none), with columns that pair cases
+// and apply the theory (curvature of the field, the Coriolis slow-down and its models'
+// predictions), and DIR/theory_profiles.csv (the study's Fig. 3 from the theory module).
+// No plots: tools/plot_study.py.
 CollectSummary collect(const std::filesystem::path& dir);
 
 // Splits one CSV line (RFC 4180 quoting), for readers of results.csv.
