@@ -199,7 +199,7 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
   for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
     kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, offsets[end] - k), *b.batch);
-    b.add_batch(p);
+    b.add_batch();
   }
 }
 
@@ -219,7 +219,10 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i)
       for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
   }
-  // Fixed particles never move; their entries would only mislead.
+  // The force on the base is the pair forces on its fixed particles; then they are zeroed,
+  // since fixed particles never move and their entries would only mislead.
+  for (std::size_t i = begin; i < end; ++i)
+    if (p.fixed[i]) mine.base += Vec3{sums[0][i], sums[1][i], sums[2][i]};
   for (int c = 0; c < 6; ++c)
     for (std::size_t i = begin; i < end; ++i) sums[c][i] = p.fixed[i] ? 0.0 : sums[c][i];
   for (const PlaneWall& w : sys_.walls) {
@@ -250,7 +253,7 @@ std::size_t Engine::contact_count() const {
 // exceeds its i, so all the additions to particle i as a j come before its own run of
 // entries: summing that run in registers adds the same numbers in the same order as
 // adding to memory entry by entry, without waiting on the store of the previous entry.
-void Engine::ThreadForces::add_batch(const Particles& p) {
+void Engine::ThreadForces::add_batch() {
   const kernel::ContactBatch& c = *batch;
   double* __restrict f = sums.data();
   std::size_t k = 0;
@@ -265,8 +268,6 @@ void Engine::ThreadForces::add_batch(const Particles& p) {
       on_i[3] += c.tix[k]; on_i[4] += c.tiy[k]; on_i[5] += c.tiz[k];
       fj[0] -= force.x; fj[1] -= force.y; fj[2] -= force.z;
       fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
-      if (p.fixed[c.j[c.entry[k]]]) base -= force;
-      if (p.fixed[i]) base += force;
     }
     for (int d = 0; d < 6; ++d) fi[d] = on_i[d];
   }

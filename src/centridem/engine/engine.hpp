@@ -68,7 +68,7 @@ class Engine {
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
     void reset(std::size_t n, std::size_t begin);  // zeroes the sums from particle `begin` on
-    void add_batch(const Particles&);
+    void add_batch();
   };
 
   System& sys_;
