@@ -1,0 +1,111 @@
+"""Our numbers beside the reference study's, as a Markdown table, from a sweep folder.
+
+Usage: /usr/bin/python3 tools/compare_study.py SWEEP_DIR
+Reads SWEEP_DIR/results.csv and exponents.json (written by centridem collect) and prints one
+row per quantity the study reports: our value with its error bar, the study's value, and how
+many finished cases the row rests on. A quantity whose cases have not run yet says so.
+Error bars: a case's own block-average standard error; over several cases, the mean and the
+standard deviation of the cases; an exponent's standard error from its fit.
+"""
+import csv
+import json
+import math
+import statistics
+import sys
+from pathlib import Path
+
+
+def number(v):
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def read_rows(folder):
+    with open(folder / "results.csv", newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r.get("status") == "ok"]
+    return [{k: (number(v) if number(v) is not None else v) for k, v in r.items()} for r in rows]
+
+
+def spread(values):
+    """Mean +/- standard deviation of several cases' values (or the one value)."""
+    values = [v for v in values if isinstance(v, float)]
+    if not values:
+        return None
+    if len(values) == 1:
+        return f"{values[0]:.4g}"
+    return f"{statistics.mean(values):.4g} +/- {statistics.stdev(values):.2g} (sd of {len(values)} cases)"
+
+
+def with_error(r, key, digits=4):
+    v, e = r.get(key), r.get(key + "_error")
+    if not isinstance(v, float):
+        return None
+    return f"{v:.{digits}g} +/- {e:.2g}" if isinstance(e, float) else f"{v:.{digits}g}"
+
+
+def exponent_text(f):
+    err = f.get("error") if f.get("error") is not None else f.get("error_from_points")
+    return f"{f['exponent']:.3f}" + (f" +/- {err:.3f}" if err is not None else " (2 points, no error bar)")
+
+
+def main(folder):
+    folder = Path(folder)
+    rows = read_rows(folder)
+    expo = json.loads((folder / "exponents.json").read_text()) if (folder / "exponents.json").exists() else {}
+    ng = sorted((r for r in rows if r.get("scenario") == "Ng"), key=lambda r: r["N"])
+    rot = [r for r in rows if r.get("scenario") in ("centrifugal", "centrifugal+coriolis")]
+    cor = [r for r in rows if r.get("scenario") == "centrifugal+coriolis"]
+    out = []
+
+    def row(quantity, ours, study, basis):
+        out.append(f"| {quantity} | {ours if ours is not None else 'not run yet'} | {study} | {basis} |")
+
+    row("phi*, Ng", spread([r.get("phi_star") for r in ng]), "0.57", f"{len(ng)} Ng cases")
+    row("h / d, Ng", spread([r.get("flow_height_d") for r in ng]), "about 36-37", f"{len(ng)} Ng cases")
+    n1 = [r for r in ng if r["N"] == 1.0]
+    row("I at N = 1, Ng (Bagnold fit)", with_error(n1[0], "I_fit") if n1 else None, "about 0.08", "ng_N1")
+    row("mu_eff, Ng", spread([r.get("mu_eff") for r in ng]), f"tan 24 deg = {math.tan(math.radians(24)):.4f}",
+        f"{len(ng)} Ng cases")
+    row("f_b / (m N g), Ng", spread([r.get("basal_force_ratio") for r in ng]), "1", f"{len(ng)} Ng cases")
+    for quantity, label, study in [("I_fit", "I ~ N^a", "1/6 = 0.167"), ("surface_velocity", "u(h) ~ N^b", "2/3 = 0.667")]:
+        for f in expo.get("fits", []):
+            if f.get("quantity") == quantity and f.get("largest_R"):
+                where = f["scenario"] + (f", log(R/H0) = {f['log_R_over_H0']:g}" if f.get("log_R_over_H0") is not None else "")
+                row(f"{label}, {where}", exponent_text(f), study, f"{f['n']} values of N")
+        if not any(f.get("quantity") == quantity and f.get("largest_R") for f in expo.get("fits", [])):
+            row(label, None, study, "needs 2 or more N in a scenario")
+    small = [r for r in rot if isinstance(r.get("R_over_h"), float) and r["R_over_h"] < 30]
+    row("a_cf direction, box ends, R/h ~ 20 (deg)", spread([r.get("acf_deviation_deg") for r in small]), "0.7",
+        "theory on each case's R, h and box length")
+    large = [r for r in rot if isinstance(r.get("R_over_h"), float) and r["R_over_h"] >= 50]
+    worst = max((r["acf_deviation_deg"] for r in large if isinstance(r.get("acf_deviation_deg"), float)), default=None)
+    row("a_cf direction, box ends, R/h >= 50 (deg, largest)", f"{worst:.3g}" if worst is not None else None, "< 0.3",
+        f"{len(large)} cases")
+    worst = max((r["acf_change_along_flume"] for r in large if isinstance(r.get("acf_change_along_flume"), float)),
+                default=None)
+    row("change of the magnitude of a_cf along the box, R/h >= 50 (largest)", f"{100 * worst:.3g}%" if worst is not None else None,
+        "< 0.5%", f"{len(large)} cases")
+    decay = expo.get("delta_u_decay", [])
+    for f in decay:
+        row(f"Coriolis slow-down delta_u/u* ~ (R/h)^e, N = {f['N']:g}", exponent_text(f),
+            "-0.3 measured; -0.5 at constant I", f"{f['n']} radii")
+    if not decay:
+        row("Coriolis slow-down delta_u/u* ~ (R/h)^e", None, "-0.3 measured; -0.5 at constant I",
+            "needs centrifugal and Coriolis cases at 2 or more radii")
+    for model in ["local", "article", "column"]:
+        r2 = [r.get(f"fit_{model}_r2") for r in cor]
+        row(f"profile fit R^2, {model} model, Coriolis cases", spread(r2), "the study fits its printed form (article)",
+            f"{len([x for x in r2 if isinstance(x, float)])} cases")
+    print("| quantity | centridem | the study | from |")
+    print("|---|---|---|---|")
+    print("\n".join(out))
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    sys.exit(main(sys.argv[1]))
