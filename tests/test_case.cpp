@@ -11,6 +11,7 @@
 
 #include "centridem/contact/contact_law.hpp"
 #include "centridem/io/case.hpp"
+#include "helpers.hpp"
 
 using namespace centridem;
 
@@ -108,7 +109,7 @@ TEST(CaseFile, DocsListEveryKey) {
 }
 
 TEST(CommandLine, BadCaseExitsWithTwoAndWritesNothing) {
-  const auto dir = std::filesystem::temp_directory_path() / "centridem-test-badcase";
+  const auto dir = centridem::testing::test_path("badcase");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   { std::ofstream(dir / "bad.toml") << "[material]\nrestitution = 1.5\n"; }
@@ -124,7 +125,7 @@ TEST(CommandLine, BadCaseExitsWithTwoAndWritesNothing) {
 }
 
 TEST(CommandLine, VersionNamesTheCommit) {
-  const auto out = std::filesystem::temp_directory_path() / "centridem-version.txt";
+  const auto out = centridem::testing::test_path("version.txt");
   ASSERT_EQ(std::system((std::string(CENTRIDEM_EXE) + " --version > " + out.string()).c_str()), 0);
   std::ifstream in(out);
   std::string line;

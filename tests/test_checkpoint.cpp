@@ -22,6 +22,7 @@
 #include "centridem/io/outputs.hpp"
 #include "centridem/scenario/chute.hpp"
 #include "centridem/study/chute_run.hpp"
+#include "helpers.hpp"
 
 using namespace centridem;
 namespace fs = std::filesystem;
@@ -68,7 +69,7 @@ std::string bytes_of(const fs::path& f) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / name;
+  const auto dir = centridem::testing::test_path(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -112,7 +113,7 @@ std::string error_of(F&& f) {
 }  // namespace
 
 TEST(FullDisk, ResultFileKeepsItsPreviousContentAndTheErrorSaysWhy) {
-  const fs::path dir = fresh_dir("centridem-test-full-disk-result");
+  const fs::path dir = fresh_dir("full-disk-result");
   const fs::path file = dir / "summary.json";
   io::write_file_atomic(file, "{\"mu_eff\": 0.4452}\n");
   std::string message;
@@ -127,7 +128,7 @@ TEST(FullDisk, ResultFileKeepsItsPreviousContentAndTheErrorSaysWhy) {
 }
 
 TEST(FullDisk, CheckpointWriteFailsCleanlyAndTheLastGoodOneStillLoads) {
-  const fs::path dir = fresh_dir("centridem-test-full-disk-ckpt");
+  const fs::path dir = fresh_dir("full-disk-ckpt");
   const fs::path file = dir / "checkpoint.bin";
   constexpr char magic[9] = "CDEMTEST";
   io::BinaryWriter small;
@@ -199,14 +200,14 @@ ResumeComparison interrupt_and_resume(const io::Case& c, const std::string& name
 
 TEST(Checkpoint, InterruptedRunResumesBitForBit) {
   // Stopped at the second stop check, in the middle of the flow.
-  const auto r = interrupt_and_resume(tiny_case(), "centridem-test-ckpt", [](int checks, int) { return checks == 2; });
+  const auto r = interrupt_and_resume(tiny_case(), "ckpt", [](int checks, int) { return checks == 2; });
   EXPECT_NE(r.interruption.find("of flow"), std::string::npos) << r.interruption;
 }
 
 TEST(Checkpoint, RunInterruptedInTheMiddleOfTheMeasurementResumesItBitForBit) {
   io::Case c = tiny_case();
   c.output.timeseries_interval = 0.0005;  // four samples, so four stop checks, in the measurement
-  const auto r = interrupt_and_resume(c, "centridem-test-ckpt-measure", [](int, int samples) { return samples == 2; });
+  const auto r = interrupt_and_resume(c, "ckpt-measure", [](int, int samples) { return samples == 2; });
   EXPECT_NE(r.interruption.find("through the measurement"), std::string::npos) << r.interruption;
   EXPECT_EQ(r.resumed.basal_force_ratio_error, r.reference.basal_force_ratio_error);
   EXPECT_EQ(r.resumed.profiles.phi, r.reference.profiles.phi);
@@ -217,7 +218,7 @@ TEST(Checkpoint, RunInterruptedInTheMiddleOfTheMeasurementResumesItBitForBit) {
 TEST(Checkpoint, WrittenEverySetIntervalOfSimulatedTime) {
   io::Case c = tiny_case();
   c.output.timeseries_interval = 0.0005;  // samples, where a due checkpoint is written
-  const auto dir = fresh_dir("centridem-test-ckpt-interval");
+  const auto dir = fresh_dir("ckpt-interval");
   auto checkpoints_written = [&](double time_interval) {
     study::RunOptions opt;
     opt.checkpoint = dir / "checkpoint.bin";
@@ -241,7 +242,7 @@ TEST(Checkpoint, WrittenEverySetIntervalOfSimulatedTime) {
 }
 
 TEST(Checkpoint, DamagedCheckpointsAreRefused) {
-  const auto dir = fresh_dir("centridem-test-ckpt-damage");
+  const auto dir = fresh_dir("ckpt-damage");
   const auto file = dir / "x.bin";
   io::BinaryWriter w;
   w.put(1.5);
@@ -271,7 +272,7 @@ TEST(Checkpoint, DamagedCheckpointsAreRefused) {
 
 TEST(Checkpoint, CorruptCheckpointFallsBackToThePreviousOne) {
   const io::Case c = tiny_case();
-  const auto dir = fresh_dir("centridem-test-ckpt-prev");
+  const auto dir = fresh_dir("ckpt-prev");
   study::RunOptions first;
   first.checkpoint = dir / "checkpoint.bin";
   int polls = 0;
@@ -283,9 +284,9 @@ TEST(Checkpoint, CorruptCheckpointFallsBackToThePreviousOne) {
   second.stop_requested = {};
   second.resume = true;
   second.final_state = dir / "resumed.bin";
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   const auto r = study::run_chute(c, second);
-  const std::string err = testing::internal::GetCapturedStderr();
+  const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_NE(err.find("previous checkpoint"), std::string::npos) << err;
   EXPECT_GT(r.steps, 0);
 
@@ -297,7 +298,7 @@ TEST(Checkpoint, CorruptCheckpointFallsBackToThePreviousOne) {
 }
 
 TEST(Checkpoint, KilledCommandResumesToTheSameFinalState) {
-  const auto dir = fresh_dir("centridem-test-kill");
+  const auto dir = fresh_dir("kill");
   const std::string common = std::string(" --set domain.flowing_particles=150 --set domain.length_x_d=5") +
                              " --set domain.length_z_d=3 --set domain.top_wall_d=60 --set run.steady=fixed" +
                              " --set run.steady_time=0.03 --set run.measure_time=0.002 --set run.measure_snapshots=2" +

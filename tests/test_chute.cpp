@@ -11,6 +11,7 @@
 
 #include "centridem/io/case.hpp"
 #include "centridem/scenario/chute.hpp"
+#include "helpers.hpp"
 
 using namespace centridem;
 
@@ -100,7 +101,7 @@ TEST(Chute, PackingFileRoundTripsBitForBit) {
   System s = scenario::build_chute(c);
   Engine engine(s, c.run.skin_d * c.material.diameter);
   engine.run(500);  // moving, so velocities and spins are not zero
-  const auto file = std::filesystem::temp_directory_path() / "centridem-test-packing.bin";
+  const auto file = centridem::testing::test_path("packing.bin");
   scenario::save_packing(s, file);
   System t = scenario::build_chute(small_case({"run.seed=5"}));
   scenario::load_packing(t, file);
@@ -114,7 +115,7 @@ TEST(Chute, PackingFileRoundTripsBitForBit) {
 }
 
 TEST(CommandLine, TinyRunWritesEveryDocumentedOutput) {
-  const auto dir = std::filesystem::temp_directory_path() / "centridem-test-run";
+  const auto dir = centridem::testing::test_path("run");
   std::filesystem::remove_all(dir);
   const std::string cmd = std::string(CENTRIDEM_EXE) + " run " + CENTRIDEM_SOURCE_DIR +
                           "/examples/quick.toml --out " + dir.string() +

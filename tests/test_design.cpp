@@ -16,6 +16,7 @@
 #include "centridem/io/case.hpp"
 #include "centridem/study/design.hpp"
 #include "centridem/theory/mu_i.hpp"
+#include "helpers.hpp"
 
 using namespace centridem;
 using namespace centridem::study;
@@ -101,7 +102,7 @@ void expect_mentions(const std::string& message, std::initializer_list<const cha
 
 // A fresh folder under the system temp dir for files a test writes.
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("centridem-test-design-" + name);
+  const fs::path dir = centridem::testing::test_path("design-" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -22,6 +22,7 @@
 #include "centridem/sweep/sweep.hpp"
 #include "centridem/theory/curvature.hpp"
 #include "centridem/theory/mu_i.hpp"
+#include "helpers.hpp"
 
 namespace fs = std::filesystem;
 using namespace centridem;
@@ -49,7 +50,7 @@ void write_text(const fs::path& p, const std::string& s) {
 
 // A fresh folder per test (ctest may run tests side by side).
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("centridem-test-" + name);
+  const fs::path dir = centridem::testing::test_path(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -166,7 +167,7 @@ TEST(SweepExpansion, PaperSweepIsTheStudysMatrix) {
 
 TEST(SweepPlan, OnlyKeepsTheMatchingCasesAndTheirPacking) {
   const auto s = sweep::load_sweep(source_dir / "examples/paper/sweep.toml");
-  const fs::path dir = fs::temp_directory_path() / "centridem-test-sweep-only";
+  const fs::path dir = centridem::testing::test_path("sweep-only");
   fs::remove_all(dir);
   const auto plan = sweep::plan_sweep(s, dir, {1, false});
   ASSERT_EQ(plan.tasks.size(), 67u);  // the shared packing and 66 cases
