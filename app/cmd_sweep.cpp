@@ -114,6 +114,11 @@ Prepared prepare(const sweep::Sweep& s, const SweepOptions& o, int threads, cons
   }
   p.plan = sweep::plan_sweep(s, fs::absolute(o.out), {threads, o.force});
   if (!o.only.empty()) p.plan = sweep::only_cases(p.plan, o.only);
+  if (!p.plan.blocked.empty()) {
+    std::string msg = fmt::format("{} case{} cannot run:", p.plan.blocked.size(), p.plan.blocked.size() == 1 ? "" : "s");
+    for (const auto& [name, why] : p.plan.blocked) msg += fmt::format("\n  {}: {}", name, why);
+    throw io::CaseError(msg);
+  }
   if (!o.dry_run) sweep::write_manifest(s, p.plan, fs::absolute(o.out), run_info);
   return p;
 }

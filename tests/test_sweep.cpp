@@ -337,11 +337,12 @@ start_from = "ng_N10"
 TEST(SweepPlan, ACaseWaitsForTheCaseItStartsFrom) {
   const fs::path dir = scratch("sweep-plan-chain");
   write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
-                                     "\"\n[sweep.cross]\n\"field.N\" = [50, 20, 5]\nchain = \"field.N\"\n");
+                                     "\"\n[sweep.cross]\n\"field.N\" = [50, 20, 5]\nchain = \"field.N\"\n"
+                                     "[[sweep.case]]\nname = \"other\"\n\"field.N\" = 7\n");
   const auto s = sweep::load_sweep(dir / "sweep.toml");
   const fs::path out = dir / "out";
   auto plan = sweep::plan_sweep(s, out, {1, false});
-  ASSERT_EQ(plan.tasks.size(), 4u);
+  ASSERT_EQ(plan.tasks.size(), 5u);
   EXPECT_EQ(plan.tasks[1].depends_on, 0);  // N50 waits for the packing, N20 for N50, N5 for N20
   EXPECT_EQ(plan.tasks[2].depends_on, 1);
   EXPECT_EQ(plan.tasks[3].depends_on, 2);
@@ -352,16 +353,17 @@ TEST(SweepPlan, ACaseWaitsForTheCaseItStartsFrom) {
   from_rest.run.start_state = "/elsewhere/state.bin";
   write_text(out / "N50/summary.json", fake_summary(s.cases[0].c, 0.1, 1.0).dump());
   write_text(out / "N20/summary.json", fake_summary(from_rest, 0.1, 1.0).dump());
-  EXPECT_THROW(sweep::plan_sweep(s, out, {1, false}), sweep::SweepError);  // no N20/state.bin yet
-  try {
-    sweep::plan_sweep(s, out, {1, false});
-  } catch (const sweep::SweepError& e) {
-    EXPECT_NE(std::string(e.what()).find("--force --only N20"), std::string::npos) << e.what();
-  }
+  plan = sweep::plan_sweep(s, out, {1, false});  // no N20/state.bin yet: N5 cannot start
+  ASSERT_EQ(plan.blocked.size(), 1u);
+  EXPECT_EQ(plan.blocked[0].first, "N5");
+  EXPECT_NE(plan.blocked[0].second.find("--force --only N20"), std::string::npos) << plan.blocked[0].second;
+  EXPECT_EQ(sweep::only_cases(plan, {"N5"}).blocked.size(), 1u);
+  EXPECT_TRUE(sweep::only_cases(plan, {"other"}).blocked.empty());  // the rest of the sweep still runs
   write_text(out / "N20/state.bin", "a state");
   plan = sweep::plan_sweep(s, out, {1, false});
   EXPECT_EQ(plan.finished, (std::vector<std::string>{"N50", "N20"}));
-  ASSERT_EQ(plan.tasks.size(), 2u);
+  EXPECT_TRUE(plan.blocked.empty());
+  ASSERT_EQ(plan.tasks.size(), 3u);
   EXPECT_EQ(plan.tasks[1].name, "N5");
   EXPECT_EQ(plan.tasks[1].depends_on, 0);  // the packing only
   fs::remove_all(dir);

@@ -248,9 +248,9 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
   for (const auto& [k, from] : waits_for) {
     if (finished.count(from)) {
       if (!fs::exists(dir / from / "state.bin"))
-        throw SweepError(fmt::format("case {} starts from the final state of {}, which is finished but has no {}: "
-                                     "rerun it with --force --only {}",
-                                     cases[k].name, from, (dir / from / "state.bin").string(), from));
+        p.blocked.emplace_back(cases[k].name, fmt::format("it starts from the final state of {}, which is finished but "
+                                                          "has no {}: rerun that case with --force --only {}",
+                                                          from, (dir / from / "state.bin").string(), from));
       continue;
     }
     cases[k].depends_on = static_cast<int>(packings.size() + case_task.at(from));
@@ -455,6 +455,11 @@ Plan only_cases(const Plan& plan, const std::vector<std::string>& patterns) {
   }
   Plan out = plan;
   out.tasks.clear();
+  std::erase_if(out.blocked, [&](const auto& b) {
+    return std::none_of(plan.tasks.begin(), plan.tasks.end(), [&](const Task& t) {
+      return keep[static_cast<std::size_t>(&t - plan.tasks.data())] && t.name == b.first;
+    });
+  });
   std::vector<int> index(plan.tasks.size(), -1);
   for (std::size_t t = 0; t < plan.tasks.size(); ++t) {
     if (!keep[t]) continue;

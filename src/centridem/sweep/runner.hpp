@@ -36,6 +36,9 @@ struct Plan {
   std::vector<std::string> finished;          // cases skipped: their summary.json is valid
   std::vector<std::pair<std::string, std::string>> rerun;  // case, why its old result is not kept (or how it resumes)
   std::vector<std::filesystem::path> packing_of;            // per sweep case; "" = its own run.packing
+  // Cases that cannot run as planned, and why (a finished start without its state.bin): the
+  // command refuses to run a plan with any.
+  std::vector<std::pair<std::string, std::string>> blocked;
 };
 
 struct PlanOptions {
@@ -44,7 +47,7 @@ struct PlanOptions {
 };
 // `exe`-independent: the arguments are those of `centridem run` / `centridem sweep-packing`.
 // A case with start_from gets run.start_state = DIR/<start_from>/state.bin and waits for that
-// case when it is not finished. Throws SweepError when a finished start has no state.bin.
+// case when it is not finished. A finished start without its state.bin goes to Plan::blocked.
 Plan plan_sweep(const Sweep&, const std::filesystem::path& dir, const PlanOptions&);
 
 // The plan cut down to the cases whose names match one of the shell patterns (fnmatch: *, ?,
