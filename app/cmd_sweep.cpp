@@ -45,7 +45,10 @@ int collect_and_plot(const fs::path& dir, bool plots) {
   const auto c = sweep::collect(dir);
   print_flush(fmt::format("collect: {} cases ({} finished, {} failed, {} not run) -> {}\n{}", c.cases, c.ok, c.failed,
                           c.missing, (dir / "results.csv").string(), c.text));
-  if (plots) run_plot_script("plot_study.py", dir.string());
+  if (plots) {
+    run_plot_script("plot_study.py", dir.string());
+    run_plot_script("compare_study.py", dir.string());  // comparison.md: our numbers beside the study's
+  }
   return 0;
 }
 

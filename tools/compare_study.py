@@ -1,7 +1,8 @@
 """Our numbers beside the reference study's, as a Markdown table, from a sweep folder.
 
 Usage: /usr/bin/python3 tools/compare_study.py SWEEP_DIR
-Reads SWEEP_DIR/results.csv and exponents.json (written by centridem collect) and prints one
+Reads SWEEP_DIR/results.csv and exponents.json (written by centridem collect) and writes
+SWEEP_DIR/comparison.md (also printed; centridem collect runs it after the figures): one
 row per quantity the study reports: our value with its error bar, the study's value, and how
 many finished cases the row rests on. A quantity whose cases have not run yet says so.
 Error bars: a case's own block-average standard error; over several cases, the mean and the
@@ -99,9 +100,10 @@ def main(folder):
         r2 = [r.get(f"fit_{model}_r2") for r in cor]
         row(f"profile fit R^2, {model} model, Coriolis cases", spread(r2), "the study fits its printed form (article)",
             f"{len([x for x in r2 if isinstance(x, float)])} cases")
-    print("| quantity | centridem | the study | from |")
-    print("|---|---|---|---|")
-    print("\n".join(out))
+    table = "\n".join(["| quantity | centridem | the study | from |", "|---|---|---|---|"] + out) + "\n"
+    (folder / "comparison.md").write_text(
+        "<!-- written by tools/compare_study.py from results.csv and exponents.json; do not edit -->\n" + table)
+    print(table, end="")
     return 0
 
 
