@@ -524,6 +524,11 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
     for (const char* f : {"fig03_theory", "fig05_snapshot", "fig13_coriolis_slowdown", "fig06_profiles", "fig07_flow_height", "fig08_inertial_number", "fig09_surface_velocity",
                           "fig10_surface_velocity_R", "fig11_basal_force", "fig12_mu_eff"})
       EXPECT_TRUE(fs::exists(out / "figures" / (std::string(f) + ".png"))) << f;
+    const std::string compare = "/usr/bin/python3 " + (source_dir / "tools/compare_study.py").string() + " " + out.string();
+    ASSERT_EQ(run_command(compare, dir / "compare.log"), 0) << read_text(dir / "compare.log");
+    const std::string table = read_text(out / "comparison.md");
+    EXPECT_NE(table.find("| phi*, Ng | 0.58 +/- 0 (sd of 2 cases) | 0.57 | 2 Ng cases |"), std::string::npos) << table;
+    EXPECT_NE(table.find("| I at N = 1, Ng (Bagnold fit) | not run yet |"), std::string::npos) << table;
   }
   const auto report = read_text(sweep::write_report(out));
   EXPECT_NE(report.find("<html"), std::string::npos);
