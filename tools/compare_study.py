@@ -30,14 +30,19 @@ def read_rows(folder):
     return [{k: (number(v) if number(v) is not None else v) for k, v in r.items()} for r in rows]
 
 
-def spread(values):
-    """Mean +/- standard deviation of several cases' values (or the one value)."""
-    values = [v for v in values if isinstance(v, float)]
-    if not values:
+def spread(rows, key):
+    """Over several cases the mean +/- their standard deviation; one case with its own error."""
+    have = [r for r in rows if isinstance(r.get(key), float)]
+    if not have:
         return None
-    if len(values) == 1:
-        return f"{values[0]:.4g}"
+    if len(have) == 1:
+        return with_error(have[0], key)
+    values = [r[key] for r in have]
     return f"{statistics.mean(values):.4g} +/- {statistics.stdev(values):.2g} (sd of {len(values)} cases)"
+
+
+def cases(n, what="cases"):
+    return f"{n} {what[:-1] if n == 1 else what}"
 
 
 def with_error(r, key, digits=4):
@@ -64,42 +69,41 @@ def main(folder):
     def row(quantity, ours, study, basis):
         out.append(f"| {quantity} | {ours if ours is not None else 'not run yet'} | {study} | {basis} |")
 
-    row("phi*, Ng", spread([r.get("phi_star") for r in ng]), "0.57", f"{len(ng)} Ng cases")
-    row("h / d, Ng", spread([r.get("flow_height_d") for r in ng]), "about 36-37", f"{len(ng)} Ng cases")
+    row("phi*, Ng", spread(ng, "phi_star"), "0.57", cases(len(ng), "Ng cases"))
+    row("h / d, Ng", spread(ng, "flow_height_d"), "about 36-37", cases(len(ng), "Ng cases"))
     n1 = [r for r in ng if r["N"] == 1.0]
     row("I at N = 1, Ng (Bagnold fit)", with_error(n1[0], "I_fit") if n1 else None, "about 0.08", "ng_N1")
-    row("mu_eff, Ng", spread([r.get("mu_eff") for r in ng]), f"tan 24 deg = {math.tan(math.radians(24)):.4f}",
-        f"{len(ng)} Ng cases")
-    row("f_b / (m N g), Ng", spread([r.get("basal_force_ratio") for r in ng]), "1", f"{len(ng)} Ng cases")
+    row("mu_eff, Ng", spread(ng, "mu_eff"), f"tan 24 deg = {math.tan(math.radians(24)):.4f}", cases(len(ng), "Ng cases"))
+    row("f_b / (m N g), Ng", spread(ng, "basal_force_ratio"), "1", cases(len(ng), "Ng cases"))
     for quantity, label, study in [("I_fit", "I ~ N^a", "1/6 = 0.167"), ("surface_velocity", "u(h) ~ N^b", "2/3 = 0.667")]:
         for f in expo.get("fits", []):
             if f.get("quantity") == quantity and f.get("largest_R"):
                 where = f["scenario"] + (f", log(R/H0) = {f['log_R_over_H0']:g}" if f.get("log_R_over_H0") is not None else "")
-                row(f"{label}, {where}", exponent_text(f), study, f"{f['n']} values of N")
+                row(f"{label}, {where}", exponent_text(f), study, cases(f['n'], "values of N"))
         if not any(f.get("quantity") == quantity and f.get("largest_R") for f in expo.get("fits", [])):
             row(label, None, study, "needs 2 or more N in a scenario")
     small = [r for r in rot if isinstance(r.get("R_over_h"), float) and r["R_over_h"] < 30]
-    row("a_cf direction, box ends, R/h ~ 20 (deg)", spread([r.get("acf_deviation_deg") for r in small]), "0.7",
+    row("a_cf direction, box ends, R/h ~ 20 (deg)", spread(small, "acf_deviation_deg"), "0.7",
         "theory on each case's R, h and box length")
     large = [r for r in rot if isinstance(r.get("R_over_h"), float) and r["R_over_h"] >= 50]
     worst = max((r["acf_deviation_deg"] for r in large if isinstance(r.get("acf_deviation_deg"), float)), default=None)
     row("a_cf direction, box ends, R/h >= 50 (deg, largest)", f"{worst:.3g}" if worst is not None else None, "< 0.3",
-        f"{len(large)} cases")
+        cases(len(large)))
     worst = max((r["acf_change_along_flume"] for r in large if isinstance(r.get("acf_change_along_flume"), float)),
                 default=None)
     row("change of the magnitude of a_cf along the box, R/h >= 50 (largest)", f"{100 * worst:.3g}%" if worst is not None else None,
-        "< 0.5%", f"{len(large)} cases")
+        "< 0.5%", cases(len(large)))
     decay = expo.get("delta_u_decay", [])
     for f in decay:
         row(f"Coriolis slow-down delta_u/u* ~ (R/h)^e, N = {f['N']:g}", exponent_text(f),
-            "-0.3 measured; -0.5 at constant I", f"{f['n']} radii")
+            "-0.3 measured; -0.5 at constant I", cases(f['n'], "radii"))
     if not decay:
         row("Coriolis slow-down delta_u/u* ~ (R/h)^e", None, "-0.3 measured; -0.5 at constant I",
             "needs centrifugal and Coriolis cases at 2 or more radii")
     for model in ["local", "article", "column"]:
-        r2 = [r.get(f"fit_{model}_r2") for r in cor]
-        row(f"profile fit R^2, {model} model, Coriolis cases", spread(r2), "the study fits its printed form (article)",
-            f"{len([x for x in r2 if isinstance(x, float)])} cases")
+        key = f"fit_{model}_r2"
+        row(f"profile fit R^2, {model} model, Coriolis cases", spread(cor, key), "the study fits its printed form (article)",
+            cases(len([r for r in cor if isinstance(r.get(key), float)])))
     table = "\n".join(["| quantity | centridem | the study | from |", "|---|---|---|---|"] + out) + "\n"
     (folder / "comparison.md").write_text(
         "<!-- written by tools/compare_study.py from results.csv and exponents.json; do not edit -->\n" + table)
