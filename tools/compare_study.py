@@ -8,26 +8,14 @@ many finished cases the row rests on. A quantity whose cases have not run yet sa
 Error bars: a case's own block-average standard error; over several cases, the mean and the
 standard deviation of the cases; an exponent's standard error from its fit.
 """
-import csv
 import json
 import math
 import statistics
 import sys
 from pathlib import Path
 
-
-def number(v):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
-
-def read_rows(folder):
-    with open(folder / "results.csv", newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r.get("status") == "ok"]
-    return [{k: (number(v) if number(v) is not None else v) for k, v in r.items()} for r in rows]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sweep_results import read_results  # noqa: E402
 
 
 def spread(rows, key):
@@ -59,7 +47,7 @@ def exponent_text(f):
 
 def main(folder):
     folder = Path(folder)
-    rows = read_rows(folder)
+    rows = read_results(folder)
     expo = json.loads((folder / "exponents.json").read_text()) if (folder / "exponents.json").exists() else {}
     ng = sorted((r for r in rows if r.get("scenario") == "Ng"), key=lambda r: r["N"])
     rot = [r for r in rows if r.get("scenario") in ("centrifugal", "centrifugal+coriolis")]

@@ -17,6 +17,9 @@ from pathlib import Path
 
 import matplotlib
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sweep_results import number, read_results  # noqa: E402
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -24,33 +27,6 @@ SCENARIOS = ["Ng", "centrifugal", "centrifugal+coriolis"]
 ROTATING = SCENARIOS[1:]
 MARKERS = {"Ng": "s", "centrifugal": "o", "centrifugal+coriolis": "^"}
 STYLES = {"Ng": "-", "centrifugal": "--", "centrifugal+coriolis": ":"}
-
-
-def number(v):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
-
-def read_results(folder):
-    path = folder / "results.csv"
-    if not path.exists():
-        return []
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for r in rows:
-        if r.get("status") != "ok":
-            continue
-        row = dict(r)
-        for k, v in r.items():
-            x = number(v)
-            if x is not None:
-                row[k] = x
-        out.append(row)
-    return out
 
 
 def read_profiles(path):

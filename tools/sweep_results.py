@@ -1,0 +1,33 @@
+"""Reading a sweep folder's results.csv (written by centridem collect), for the plotting and
+comparison scripts beside this one."""
+import csv
+import math
+
+
+def number(v):
+    """A cell as a finite float, or None."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def read_results(folder):
+    """The finished cases (status ok) of folder/results.csv, numeric cells as floats."""
+    path = folder / "results.csv"
+    if not path.exists():
+        return []
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for r in rows:
+        if r.get("status") != "ok":
+            continue
+        row = dict(r)
+        for k, v in r.items():
+            x = number(v)
+            if x is not None:
+                row[k] = x
+        out.append(row)
+    return out
