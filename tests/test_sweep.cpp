@@ -538,6 +538,9 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   if (fs::exists(out / "figures")) {
     EXPECT_NE(report.find("data:image/png;base64,"), std::string::npos);
   }
+  if (fs::exists(out / "comparison.md")) {
+    EXPECT_NE(report.find("<tr><td class=l>phi*, Ng</td><td class=l>0.58 +/- 0 (sd of 2 cases)</td>"), std::string::npos);
+  }
   EXPECT_EQ(report.find("src=\"figures/"), std::string::npos);  // nothing outside the page
   EXPECT_EQ(sweep::base64("Man"), "TWFu");
   EXPECT_EQ(sweep::base64("Ma"), "TWE=");

@@ -36,11 +36,14 @@ json read_json_or(const fs::path& p, json fallback) {
 // The study's figure each file stands for (tools/plot_study.py writes them).
 const std::map<std::string, std::string>& captions() {
   static const std::map<std::string, std::string> c{
+      {"fig03_theory", "Fig. 3: the theory's profiles u/u* against y/h, each Coriolis model at several R/h, without Coriolis dashed"},
+      {"fig05_snapshot", "Fig. 5: a flowing sample's final state seen along z, coloured by u_x"},
+      {"fig13_coriolis_slowdown", "The Coriolis slow-down of the surface, delta_u/u*, against R/h with its power-law fit per N; the models' predictions at constant I"},
       {"fig06_profiles", "Fig. 6: velocity u/u* (with the fitted model, dashed) and solid fraction phi against height, for each N, at the largest radius"},
-      {"fig07_flow_height", "Fig. 7: flow height h/d against R/h (Ng: horizontal lines, no radius)"},
+      {"fig07_flow_height", "Fig. 7: flow height h/d and solid fraction phi* against R/h (Ng: horizontal lines, no radius)"},
       {"fig08_inertial_number", "Fig. 8: fitted inertial number I against N at the largest radius, with the power-law fit"},
       {"fig09_surface_velocity", "Fig. 9: surface velocity u(h) against N, and normalised by I u*"},
-      {"fig10_surface_velocity_R", "Fig. 10: u(h)/u* against R/h"},
+      {"fig10_surface_velocity_R", "Fig. 10: u(h)/u* against R/h, with each Coriolis model's prediction at the centrifugal case's I"},
       {"fig11_basal_force", "Fig. 11: basal force f_b/(m N g) against R/h"},
       {"fig12_mu_eff", "Fig. 12: effective basal friction mu_eff against R/h, with tan zeta"}};
   return c;
@@ -141,6 +144,27 @@ fs::path write_report(const fs::path& dir) {
          io::xml_escape(expo.value("note", "")) + ".</p>\n";
   } else {
     h += "<p>No scenario has finished cases at two or more values of N: no exponent fitted.</p>\n";
+  }
+
+  // comparison.md (tools/compare_study.py): a Markdown table, shown as a table.
+  if (fs::exists(dir / "comparison.md")) {
+    h += "<h2>Against the study</h2>\n<table>\n";
+    std::istringstream in(io::read_text_file(dir / "comparison.md"));
+    bool head = true;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("|", 0) != 0 || line.rfind("|---", 0) == 0) continue;
+      std::vector<std::string> cells;
+      for (std::size_t a = 1, b; (b = line.find('|', a)) != std::string::npos; a = b + 1) {
+        const auto first = line.find_first_not_of(' ', a), last = line.find_last_not_of(' ', b - 1);
+        cells.push_back(first < b ? line.substr(first, last - first + 1) : "");
+      }
+      h += "<tr>";
+      const char* tag = head ? "th" : "td";
+      for (const auto& c : cells) h += fmt::format("<{0} class=l>{1}</{0}>", tag, io::xml_escape(c));
+      h += "</tr>\n";
+      head = false;
+    }
+    h += "</table>\n";
   }
 
   if (!failures.empty()) {
