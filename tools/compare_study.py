@@ -45,6 +45,26 @@ def exponent_text(f):
     return f"{f['exponent']:.3f}" + (f" +/- {err:.3f}" if err is not None else " (2 points, no error bar)")
 
 
+def case_table(folder, rows):
+    """One line per finished case: how it started, when it became steady, its headline numbers."""
+    manifest = folder / "sweep.json"
+    start = {}
+    if manifest.exists():
+        start = {c["name"]: c.get("start_from") or "rest" for c in json.loads(manifest.read_text()).get("cases", [])}
+    lines = ["| case | started from | steady at (s of flow) | flow (s) | wall (min) | u(h) (m/s) | mu_eff | "
+             "f_b/(m N g) | phi* | h/d | I_fit |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        def cell(key, digits=4):
+            return with_error(r, key, digits) or "-"
+        steady = f"{r['steady_time']:.3g}" if r.get("steady") == "true" and isinstance(r.get("steady_time"), float) \
+            else "never (measured at the budget's end)"
+        wall = f"{r['wall_time'] / 60:.0f}" if isinstance(r.get("wall_time"), float) else "-"
+        lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {r.get('flow_time', 0):.3g} | {wall} | "
+                     f"{cell('surface_velocity')} | {cell('mu_eff')} | {cell('basal_force_ratio')} | {cell('phi_star')} | "
+                     f"{cell('flow_height_d')} | {cell('I_fit')} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(folder):
     folder = Path(folder)
     rows = read_results(folder)
@@ -93,6 +113,7 @@ def main(folder):
         row(f"profile fit R^2, {model} model, Coriolis cases", spread(cor, key), "the study fits its printed form (article)",
             cases(len([r for r in cor if isinstance(r.get(key), float)])))
     table = "\n".join(["| quantity | centridem | the study | from |", "|---|---|---|---|"] + out) + "\n"
+    table += "\n" + case_table(folder, rows)
     (folder / "comparison.md").write_text(
         "<!-- written by tools/compare_study.py from results.csv and exponents.json; do not edit -->\n" + table)
     print(table, end="")
