@@ -146,25 +146,32 @@ fs::path write_report(const fs::path& dir) {
     h += "<p>No scenario has finished cases at two or more values of N: no exponent fitted.</p>\n";
   }
 
-  // comparison.md (tools/compare_study.py): a Markdown table, shown as a table.
+  // comparison.md (tools/compare_study.py): Markdown tables, shown as tables.
   if (fs::exists(dir / "comparison.md")) {
-    h += "<h2>Against the study</h2>\n<table>\n";
+    h += "<h2>Against the study</h2>\n";
     std::istringstream in(io::read_text_file(dir / "comparison.md"));
-    bool head = true;
+    bool open = false, head = false;
     for (std::string line; std::getline(in, line);) {
-      if (line.rfind("|", 0) != 0 || line.rfind("|---", 0) == 0) continue;
+      if (line.rfind("|", 0) != 0) {
+        if (open) h += "</table>\n";
+        open = false;
+        continue;
+      }
+      if (line.rfind("|---", 0) == 0) continue;
+      if (!open) h += "<table>\n";
+      head = !open;
+      open = true;
       std::vector<std::string> cells;
       for (std::size_t a = 1, b; (b = line.find('|', a)) != std::string::npos; a = b + 1) {
         const auto first = line.find_first_not_of(' ', a), last = line.find_last_not_of(' ', b - 1);
         cells.push_back(first < b ? line.substr(first, last - first + 1) : "");
       }
-      h += "<tr>";
       const char* tag = head ? "th" : "td";
+      h += "<tr>";
       for (const auto& c : cells) h += fmt::format("<{0} class=l>{1}</{0}>", tag, io::xml_escape(c));
       h += "</tr>\n";
-      head = false;
     }
-    h += "</table>\n";
+    if (open) h += "</table>\n";
   }
 
   if (!failures.empty()) {
