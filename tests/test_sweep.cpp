@@ -300,6 +300,11 @@ name = "slower"
 "field.N" = 2.5
 start_from = "ng_N10"
 "run.start_velocity_scale" = 0.3
+[[sweep.case]]
+name = "same-field"
+"field.scenario" = "Ng"
+"field.N" = 40
+start_from = "{field.scenario}_N{field.N}"
 )", dir / "sweep.toml");
   auto from = [&](const std::string& name) { return find_case(s, name)->start_from; };
   auto scale = [&](const std::string& name) { return find_case(s, name)->start_velocity_scale; };
@@ -312,6 +317,7 @@ start_from = "ng_N10"
   EXPECT_EQ(scale("centrifugal_N10_L3"), 1.0);
   EXPECT_EQ(from("slower"), "ng_N10");
   EXPECT_EQ(scale("slower"), 0.3);  // given, so not sqrt(N / N_from)
+  EXPECT_EQ(from("same-field"), "ng_N40");  // a value as in names: the scenario in lower case
 
   const fs::path file = dir / "sweep.toml";
   auto error = [&](const std::string& body) { return sweep_error(head + body, file); };

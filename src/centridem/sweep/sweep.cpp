@@ -71,12 +71,17 @@ std::string value_label(const std::string& toml_value) {
   return value_text(n);
 }
 
-std::string key_label(const std::string& key, const std::string& value) {
+// A value as it reads in a folder name, scenarios in lower case ("Ng" -> "ng").
+std::string name_value(const std::string& key, const std::string& value) {
   std::string v = value_label(value);
-  if (key == "field.scenario") {
+  if (key == "field.scenario")
     std::transform(v.begin(), v.end(), v.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
-    return v;
-  }
+  return v;
+}
+
+std::string key_label(const std::string& key, const std::string& value) {
+  const std::string v = name_value(key, value);
+  if (key == "field.scenario") return v;
   static const std::map<std::string, std::string> short_names{
       {"field.N", "N"}, {"field.log_R_over_H0", "L"}, {"field.sense", "s"}, {"field.slope_deg", "zeta"},
       {"run.seed", "seed"}};
@@ -177,7 +182,7 @@ std::string expand_start_from(const std::string& pattern, const Params& params, 
       errs.add(where, fmt::format("start_from \"{}\": {{{}}} is not a key this block or case gives", pattern, key));
       return "";
     }
-    out += filesystem_safe(value_label(it->second));
+    out += filesystem_safe(name_value(key, it->second));
     k = close + 1;
   }
   return out;
