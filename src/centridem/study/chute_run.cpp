@@ -103,16 +103,20 @@ void check_kinetic_energy(const System& s, double previous, double current, doub
                            p.size() ? norm(p.velocity(fastest)) : 0.0, blow_up_cause));
 }
 
-theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
+theory::FlowParams flow_params(double h, double phi_star, double omega, const io::Case& c) {
   theory::FlowParams fp;
-  fp.h = r.flow.h;
+  fp.h = h;
   fp.d = c.material.diameter;
-  fp.phi = r.flow.phi_star;
+  fp.phi = phi_star;
   fp.slope = scenario::slope_radians(c);
   fp.g_eff = c.field.N * standard_gravity;
-  fp.omega = c.field.scenario == Scenario::centrifugal_coriolis ? r.omega : 0.0;
+  fp.omega = c.field.scenario == Scenario::centrifugal_coriolis ? omega : 0.0;
   fp.sense = c.field.sense;
   return fp;
+}
+
+theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
+  return flow_params(r.flow.h, r.flow.phi_star, r.omega, c);
 }
 
 double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::string& model, double y) {

@@ -112,6 +112,10 @@ ChuteResult run_chute(const io::Case&, const RunOptions&);
 
 // The fitted profile model named `model` ("bagnold", "local", "article", "column") at y.
 double fitted_velocity(const ChuteResult&, const io::Case&, const std::string& model, double y);
+// The flow as the mu(I) theory sees it: a measured flow height h (m) and solid fraction phi*,
+// and the case's field; omega (rad/s) counts only in the centrifugal+coriolis scenario. The one
+// mapping from a chute to theory::FlowParams, for the run and for collect alike.
+theory::FlowParams flow_params(double h, double phi_star, double omega, const io::Case&);
 theory::FlowParams flow_params(const ChuteResult&, const io::Case&);
 
 }  // namespace centridem::study

@@ -10,10 +10,12 @@
 #include <sstream>
 
 #include <numbers>
-#include <toml++/toml.h>
+#include <optional>
 
 #include "centridem/core/constants.hpp"
+#include "centridem/io/case.hpp"
 #include "centridem/io/outputs.hpp"
+#include "centridem/study/chute_run.hpp"
 #include "centridem/theory/curvature.hpp"
 #include "centridem/theory/mu_i.hpp"
 #include "centridem/version.hpp"
@@ -157,37 +159,17 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
                    "surface_velocity_error)"}};
 }
 
-// The case keys the theory needs, read from a summary's case_toml (io::parse_case would also
-// check that the run's packing still exists, which in a copied sweep folder it may not).
-struct CaseFacts {
-  double d = std::nan(""), length_x = std::nan("");  // m
-  int sense = 1;
-};
-CaseFacts case_facts(const json& s) {
-  CaseFacts f;
-  if (!s.contains("case_toml") || !s["case_toml"].is_string()) return f;
+// The case a summary records (its case_toml), or nothing if it has none that parses. Its input
+// files are blanked: in a copied sweep folder the packing and start state may be gone, and
+// the analysis needs only the material, box and field.
+std::optional<io::Case> recorded_case(const json& s) {
+  if (!s.contains("case_toml") || !s["case_toml"].is_string()) return std::nullopt;
   try {
-    const toml::table t = toml::parse(s["case_toml"].get<std::string>());
-    f.d = t["material"]["diameter"].value_or(std::nan(""));
-    f.length_x = t["domain"]["length_x_d"].value_or(std::nan("")) * f.d;
-    f.sense = t["field"]["sense"].value_or(1);
-  } catch (const toml::parse_error&) {
+    return io::parse_case(s["case_toml"].get<std::string>(), "summary.json case_toml",
+                          {"run.packing=''", "run.start_state=''"});
+  } catch (const io::CaseError&) {
+    return std::nullopt;
   }
-  return f;
-}
-
-// The flow of a finished case as the mu(I) theory sees it (as study::flow_params does from
-// the run itself).
-theory::FlowParams flow_of(const json& s, const CaseFacts& f) {
-  theory::FlowParams p;
-  p.d = f.d;
-  p.h = number_or_nan(s, "flow_height_d") * f.d;
-  p.phi = number_or_nan(s, "phi_star");
-  p.slope = number_or_nan(s, "slope_deg") * std::numbers::pi / 180;
-  p.g_eff = number_or_nan(s, "N") * standard_gravity;
-  p.omega = s.value("scenario", "") == "centrifugal+coriolis" ? number_or_nan(s, "omega") : 0.0;
-  p.sense = f.sense;
-  return p;
 }
 
 // Columns worked out from several cases and the theory module, beside each case's own:
@@ -210,16 +192,20 @@ std::vector<std::map<std::string, json>> derived_columns(const std::vector<Row>&
     const json& s = *rows[k].summary;
     const std::string scen = s.value("scenario", "");
     if (scen == "Ng" || scen.empty()) continue;
-    const CaseFacts f = case_facts(s);
-    const theory::FlowParams fp = flow_of(s, f);
+    const std::optional<io::Case> c = recorded_case(s);
+    const double d = c ? c->material.diameter : std::nan("");
+    const theory::FlowParams fp =
+        c ? study::flow_params(number_or_nan(s, "flow_height_d") * d, number_or_nan(s, "phi_star"),
+                               number_or_nan(s, "omega"), *c)
+          : theory::FlowParams{.h = std::nan("")};
     const double R = number_or_nan(s, "R");
-    if (std::isfinite(R) && R > 0 && std::isfinite(fp.h) && std::isfinite(f.length_x)) {
-      const auto c = theory::curvature_figures(R, fp.h, f.length_x, fp.slope);
+    if (c && std::isfinite(R) && R > 0 && std::isfinite(fp.h)) {
+      const auto curv = theory::curvature_figures(R, fp.h, c->domain.length_x_d * d, fp.slope);
       constexpr double deg = 180 / std::numbers::pi;
-      out[k]["acf_deviation_deg"] = std::max(c.deviation_downslope_end, c.deviation_upslope_end) * deg;
-      out[k]["acf_deviation_surface_deg"] = c.deviation_surface * deg;
-      out[k]["acf_change_along_flume"] = c.change_along_flume;
-      out[k]["acf_change_over_depth"] = c.change_over_depth;
+      out[k]["acf_deviation_deg"] = std::max(curv.deviation_downslope_end, curv.deviation_upslope_end) * deg;
+      out[k]["acf_deviation_surface_deg"] = curv.deviation_surface * deg;
+      out[k]["acf_change_along_flume"] = curv.change_along_flume;
+      out[k]["acf_change_over_depth"] = curv.change_over_depth;
     }
     if (scen != "centrifugal+coriolis") continue;
     const auto pair = centrifugal.find(key_of(s));
