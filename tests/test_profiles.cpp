@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "centridem/measure/profiles.hpp"
+#include "centridem/measure/trend.hpp"
 
 using namespace centridem;
 using namespace centridem::measure;
@@ -273,4 +274,61 @@ TEST(ProfileVelocity, SurfaceAndDepthAverage) {
   // Band [9.1, 10.1]: slab [9, 9.25] counts 0.15 of its width, [10, 10.25] has phi 0.
   const double num = 0.15 * 2 * 9.125 + 0.25 * 2 * (9.375 + 9.625 + 9.875);
   EXPECT_NEAR(surface_velocity(p, 10.1, 1.0), num / (0.15 + 0.75), 1e-12);
+}
+
+// The drift test of a measured flow (measure::block_trend): exact on a straight line, zero on
+// a series whose blocks all look alike, and an error bar that covers the true slope as often
+// as Student's t with blocks - 2 degrees of freedom says it should.
+TEST(BlockTrend, StraightLineExactly) {
+  std::vector<double> t, y;
+  for (int k = 0; k <= 200; ++k) {
+    t.push_back(0.3 + 0.001 * k);
+    y.push_back(2.0 + 0.5 * t.back());
+  }
+  const auto tr = block_trend(t, y, 10);
+  ASSERT_TRUE(tr);
+  EXPECT_NEAR(tr->slope, 0.5, 1e-12);
+  EXPECT_NEAR(tr->slope_error, 0.0, 1e-12);
+  EXPECT_NEAR(tr->duration, 0.2, 1e-12);
+  EXPECT_NEAR(tr->mean, 2.0 + 0.5 * 0.4, 1e-12);
+  EXPECT_NEAR(tr->relative_change(), 0.5 * 0.2 / 2.2, 1e-12);
+}
+
+TEST(BlockTrend, PeriodicWiggleWithinEachBlockIsNoDrift) {
+  std::vector<double> t, y;
+  for (int k = 0; k < 100; ++k) {
+    t.push_back(k);
+    y.push_back(3.0 + (k % 10 < 5 ? 0.1 : -0.1));  // every block of 10 has the same mean
+  }
+  const auto tr = block_trend(t, y, 10);
+  ASSERT_TRUE(tr);
+  EXPECT_NEAR(tr->slope, 0.0, 1e-12);
+  EXPECT_NEAR(tr->slope_error, 0.0, 1e-12);
+}
+
+TEST(BlockTrend, ErrorBarCoversTheTrueSlopeAsOftenAsStudentsT) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  constexpr int trials = 2000;
+  int covered = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<double> t, y;
+    for (int k = 0; k < 100; ++k) {
+      t.push_back(0.002 * k);
+      y.push_back(1.0 - 0.3 * t.back() + noise(rng));
+    }
+    const auto tr = block_trend(t, y, 10);
+    ASSERT_TRUE(tr);
+    covered += std::abs(tr->slope + 0.3) < 2 * tr->slope_error;
+  }
+  // P(|t_8| < 2) = 0.9195; the binomial spread over 2000 trials is 0.006.
+  EXPECT_NEAR(static_cast<double>(covered) / trials, 0.9195, 0.025);
+}
+
+TEST(BlockTrend, TooFewSamplesOrBlocksGiveNothing) {
+  const std::vector<double> t{0, 1, 2, 3, 4}, y{1, 2, 3, 4, 5};
+  EXPECT_FALSE(block_trend(t, y, 10));
+  EXPECT_FALSE(block_trend(t, y, 2));
+  EXPECT_FALSE(block_trend(t, {1, 2}, 3));
+  EXPECT_TRUE(block_trend(t, y, 5));
 }

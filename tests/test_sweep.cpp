@@ -679,7 +679,8 @@ TEST(SweepRun, ResumeSkipsFinishedCasesAndRerunsABrokenOne) {
 TEST(SweepRun, AChainedCaseStartsFromTheFinalStateOfTheOneBefore) {
   const fs::path dir = scratch("sweep-chain-run");
   write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +
-                                     "\"\n" + tiny_set + "[sweep.cross]\n\"field.scenario\" = \"Ng\"\n\"field.N\" = [20, 5]\n"
+                                     "\"\n" + tiny_set + "\"output.timeseries_interval\" = 1e-4\n"  // 21 samples measured
+                                     "[sweep.cross]\n\"field.scenario\" = \"Ng\"\n\"field.N\" = [20, 5]\n"
                                      "chain = \"field.N\"\n");
   const fs::path out = dir / "out";
   const std::string cmd = std::string(CENTRIDEM_EXE) + " sweep " + (dir / "sweep.toml").string() + " --out " +
@@ -702,6 +703,21 @@ TEST(SweepRun, AChainedCaseStartsFromTheFinalStateOfTheOneBefore) {
     return at == names.end() ? -1.0 : std::stod(cells[static_cast<std::size_t>(at - names.begin())]);
   };
   EXPECT_GT(first_u("ng_N5"), 2 * first_u("ng_N20")) << "ng_N5 did not start from ng_N20's flow";
+
+  // Each run says how much its top layer drifted over the measurement; collect works out the
+  // same figure from timeseries.csv for a summary that lacks it (written by an older run).
+  const double drift = j["surface_velocity_drift"].get<double>(), drift_error = j["surface_velocity_drift_error"].get<double>();
+  EXPECT_TRUE(std::isfinite(drift) && drift_error > 0) << drift << " +/- " << drift_error;
+  nlohmann::json older = j;
+  older.erase("surface_velocity_drift");
+  older.erase("surface_velocity_drift_error");
+  write_text(out / "ng_N5/summary.json", older.dump(2));
+  sweep::collect(out);
+  const auto rows = read_results(out / "results.csv");
+  const auto n5 = std::find_if(rows.begin(), rows.end(), [](const auto& r) { return r.at("case") == "ng_N5"; });
+  ASSERT_NE(n5, rows.end());
+  EXPECT_NEAR(std::stod(n5->at("surface_velocity_drift")), drift, 1e-6 * std::abs(drift) + 1e-9);
+  EXPECT_NEAR(std::stod(n5->at("surface_velocity_drift_error")), drift_error, 1e-6 * drift_error);
   fs::remove_all(dir);
 }
 

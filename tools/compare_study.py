@@ -51,15 +51,19 @@ def case_table(folder, rows):
     start = {}
     if manifest.exists():
         start = {c["name"]: c.get("start_from") or "rest" for c in json.loads(manifest.read_text()).get("cases", [])}
-    lines = ["| case | started from | steady at (s of flow) | flow (s) | wall (min) | u(h) (m/s) | mu_eff | "
-             "f_b/(m N g) | phi* | h/d | I_fit |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | started from | steady at (s of flow) | drift while measured (%) | flow (s) | wall (min) | "
+             "u(h) (m/s) | mu_eff | f_b/(m N g) | phi* | h/d | I_fit |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         def cell(key, digits=4):
             return with_error(r, key, digits) or "-"
         steady = f"{r['steady_time']:.3g}" if r.get("steady") == "true" and isinstance(r.get("steady_time"), float) \
             else "never (measured at the budget's end)"
         wall = f"{r['wall_time'] / 60:.0f}" if isinstance(r.get("wall_time"), float) else "-"
-        lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {r.get('flow_time', 0):.3g} | {wall} | "
+        drift, drift_error = r.get("surface_velocity_drift"), r.get("surface_velocity_drift_error")
+        drift = f"{100 * drift:+.2f} +/- {100 * drift_error:.2f}" if isinstance(drift, float) and isinstance(drift_error, float) \
+            else "-"
+        lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {drift} | {r.get('flow_time', 0):.3g} | {wall} | "
                      f"{cell('surface_velocity')} | {cell('mu_eff')} | {cell('basal_force_ratio')} | {cell('phi_star')} | "
                      f"{cell('flow_height_d')} | {cell('I_fit')} |")
     return "\n".join(lines) + "\n"

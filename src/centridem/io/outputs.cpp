@@ -79,6 +79,8 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["surface_velocity"] = number(r.surface_velocity);
   j["surface_velocity_error"] = number(r.surface_velocity_error);
   j["error_blocks"] = r.error_blocks;
+  j["surface_velocity_drift"] = number(r.surface_drift);
+  j["surface_velocity_drift_error"] = number(r.surface_drift_error);
   j["surface_velocity_fit"] = number(study::fitted_velocity(r, c, r.headline_fit.model, r.flow.h));
   j["mean_velocity"] = number(r.mean_velocity);
   j["u_star"] = number(r.u_star);

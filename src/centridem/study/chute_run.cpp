@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "centridem/io/binary.hpp"
+#include "centridem/measure/trend.hpp"
 #include "centridem/scenario/chute.hpp"
 
 namespace centridem::study {
@@ -510,6 +511,18 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.phi_star_error = standard_error(phi);
     r.flow_height_error = standard_error(hs);
     r.surface_velocity_error = standard_error(us);
+  }
+  {
+    std::vector<double> t, u;
+    for (const TimeseriesRow& row : r.timeseries)
+      if (row.t >= m.t0 - 0.5 * s.dt) {
+        t.push_back(row.t);
+        u.push_back(row.surface_velocity);
+      }
+    if (const auto trend = measure::block_trend(t, u, error_blocks)) {
+      r.surface_drift = trend->relative_change();
+      r.surface_drift_error = trend->relative_change_error();
+    }
   }
 
   const auto fp = flow_params(r, c);

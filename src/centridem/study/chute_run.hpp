@@ -1,6 +1,7 @@
 #pragma once
 // One chute case from start to result: sample (built or loaded), compaction, H0, the
 // field switched on, flow until steady, averaged measurements, theory fits.
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <stdexcept>
@@ -50,6 +51,10 @@ struct ChuteResult {
   int error_blocks = 0;
   double mu_eff_error = 0, basal_force_ratio_error = 0, phi_star_error = 0, flow_height_error = 0;
   double surface_velocity_error = 0;
+  // Is the measured flow steady? The relative change of the top layer's velocity (the
+  // detector's quantity, in the time series) from the start to the end of the measurement, by
+  // a line through error_blocks block means (measure::block_trend), and its standard error.
+  double surface_drift = std::nan(""), surface_drift_error = std::nan("");
   theory::FitResult bagnold_fit;
   std::vector<theory::FitResult> coriolis_fits;  // local, article, column (rotating with Coriolis)
   theory::FitResult headline_fit;

@@ -15,6 +15,7 @@
 #include "centridem/core/constants.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/io/outputs.hpp"
+#include "centridem/measure/trend.hpp"
 #include "centridem/study/chute_run.hpp"
 #include "centridem/theory/curvature.hpp"
 #include "centridem/theory/mu_i.hpp"
@@ -157,6 +158,44 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
           {"note", "least squares on (ln N, ln y); error: standard error of the slope from the scatter (3 or more "
                    "points); error_from_points: propagated from each case's own uncertainty (I_fit_error, "
                    "surface_velocity_error)"}};
+}
+
+// Summaries written before the run measured surface_velocity_drift get it here, from the
+// case's timeseries.csv by the same measure::block_trend over the same samples (those from
+// the start of the measurement, steady_time, on).
+void add_drift_from_timeseries(json& s, const fs::path& case_dir) {
+  if (s.contains("surface_velocity_drift")) return;
+  std::ifstream in(case_dir / "timeseries.csv");
+  const double t0 = number_or_nan(s, "steady_time"), dt = number_or_nan(s, "dt");
+  if (!in || !std::isfinite(t0) || !std::isfinite(dt)) return;
+  std::string line;
+  std::optional<std::size_t> t_col, u_col;
+  std::vector<double> t, u;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto cells = split_csv_line(line);
+    if (!t_col) {
+      for (std::size_t k = 0; k < cells.size(); ++k) {
+        if (cells[k] == "t") t_col = k;
+        if (cells[k] == "surface_velocity") u_col = k;
+      }
+      if (!t_col || !u_col) return;
+      continue;
+    }
+    if (cells.size() <= std::max(*t_col, *u_col)) return;
+    try {
+      const double tk = std::stod(cells[*t_col]);
+      if (tk < t0 - 0.5 * dt) continue;
+      t.push_back(tk);
+      u.push_back(std::stod(cells[*u_col]));
+    } catch (const std::exception&) {  // a damaged file: no drift rather than a wrong one
+      return;
+    }
+  }
+  if (const auto trend = measure::block_trend(t, u, study::error_blocks)) {
+    s["surface_velocity_drift"] = trend->relative_change();
+    s["surface_velocity_drift_error"] = trend->relative_change_error();
+  }
 }
 
 // The case a summary records (its case_toml), or nothing if it has none that parses. Its input
@@ -380,6 +419,7 @@ CollectSummary collect(const fs::path& dir) {
     const auto problem = summary_problem(dir / r.name, nullptr);
     if (!problem) {
       r.summary = read_json(dir / r.name / "summary.json");
+      add_drift_from_timeseries(*r.summary, dir / r.name);
       r.status = "ok";
       ++out.ok;
       for (const auto& [k, v] : summary_columns(*r.summary))
