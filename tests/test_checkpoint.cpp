@@ -213,6 +213,49 @@ TEST(Checkpoint, RunInterruptedInTheMiddleOfTheMeasurementResumesItBitForBit) {
   EXPECT_EQ(r.resumed.profiles.phi, r.reference.profiles.phi);
   EXPECT_EQ(r.resumed.profiles.sxy, r.reference.profiles.sxy);
   EXPECT_EQ(r.resumed.contacts_per_particle, r.reference.contacts_per_particle);
+  EXPECT_EQ(r.resumed.balance.force_ratio, r.reference.balance.force_ratio);
+  EXPECT_EQ(r.resumed.balance.mu, r.reference.balance.mu);
+}
+
+// Checkpoints of the previous format (CDEMCK03, without the centre-of-mass sums) written in
+// the middle of a measurement still resume: to the same final state, with the body-force
+// balance from the snapshots after the resume.
+TEST(Checkpoint, OlderFormatWithoutTheCentreOfMassStillResumes) {
+  io::Case c = tiny_case();
+  c.output.timeseries_interval = 0.0005;
+  const auto dir = fresh_dir("ckpt-03");
+  study::RunOptions whole;
+  whole.final_state = dir / "whole.bin";
+  const auto reference = study::run_chute(c, whole);
+
+  study::RunOptions first;
+  first.checkpoint = dir / "checkpoint.bin";
+  first.final_state = dir / "resumed.bin";
+  int samples = 0;
+  first.progress = [&](const study::Progress& p) { samples += p.phase == "measurement"; };
+  first.stop_requested = [&] { return samples == 2; };
+  EXPECT_THROW(study::run_chute(c, first), study::Interrupted);
+  // The same checkpoint as format 03 wrote it: its last fields (two Vec3 and an int) dropped.
+  std::string bytes = bytes_of(dir / "checkpoint.bin");
+  std::string older = "CDEMCK03" + bytes.substr(8, bytes.size() - 16 - (2 * sizeof(Vec3) + sizeof(int)));
+  const std::uint64_t sum = io::fnv1a(older.data(), older.size());
+  older.append(reinterpret_cast<const char*>(&sum), sizeof sum);
+  std::ofstream(dir / "checkpoint.bin", std::ios::binary) << older;
+  fs::remove(dir / "checkpoint.bin.prev");
+
+  study::RunOptions second = first;
+  second.stop_requested = {};
+  second.progress = {};
+  second.resume = true;
+  const auto resumed = study::run_chute(c, second);
+  EXPECT_EQ(bytes_of(dir / "whole.bin"), bytes_of(dir / "resumed.bin"));
+  EXPECT_EQ(resumed.mu_eff, reference.mu_eff);
+  // Fewer snapshots; this tiny flow still accelerates through its measurement, so the Coriolis
+  // part of the balance moves by about 1% between the two averages.
+  EXPECT_NE(resumed.balance.force_ratio, reference.balance.force_ratio);
+  EXPECT_NEAR(resumed.balance.force_ratio, reference.balance.force_ratio, 0.02);
+  EXPECT_NEAR(resumed.balance.mu, reference.balance.mu, 0.02);
+  fs::remove_all(dir);
 }
 
 TEST(Checkpoint, WrittenEverySetIntervalOfSimulatedTime) {

@@ -6,11 +6,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <nlohmann/json.hpp>
 #include <omp.h>
 
 #include "centridem/io/case.hpp"
 #include "centridem/scenario/chute.hpp"
+#include "centridem/study/chute_run.hpp"
 #include "helpers.hpp"
 
 using namespace centridem;
@@ -76,6 +78,63 @@ TEST(Chute, SettledPileWeighsItsMassOnTheBase) {
   EXPECT_NEAR(-mean.y / weight, 1.0, 1e-3);
   EXPECT_LT(std::abs(mean.x) / weight, 1e-3);
   EXPECT_LT(std::abs(mean.z) / weight, 1e-3);
+}
+
+// The balance the runs report (study::body_force_balance): the field at the flowing mass's
+// centre plus Coriolis at its mean velocity. In the rotating frame the axis is at distance R
+// above the base centre C, perpendicular to the slope, so a centre at height y above C feels
+// omega^2 (R sin zeta, y - R cos zeta) in slope axes, and a velocity V down the slope adds
+// -2 omega V to a_y.
+TEST(BodyForce, BalanceOfTheFieldAtTheCentreOfMass) {
+  const double zeta = 24 * std::numbers::pi / 180, H0 = 0.003, N = 20;
+  const auto ng = study::body_force_balance(small_case({"field.scenario=Ng", "field.N=20"}), H0, {1e-3, 2e-3, 0}, {3, 0, 0});
+  EXPECT_NEAR(ng.force_ratio, 1.0, 1e-14);
+  EXPECT_NEAR(ng.mu, std::tan(zeta), 1e-14);
+  for (const char* scenario : {"centrifugal", "centrifugal+coriolis"}) {
+    const io::Case c = small_case({std::string("field.scenario=") + scenario, "field.N=20", "field.log_R_over_H0=2"});
+    const double R = H0 * std::exp(2.0), y = 0.4 * H0, V = 1.5;
+    const Vec3 C = scenario::chute_layout(c).base_centre;
+    const auto b = study::body_force_balance(c, H0, C + Vec3{0, y, 0}, {V, 0, 0});
+    const double omega = std::sqrt(N * standard_gravity / R);
+    const double coriolis = c.field.scenario == Scenario::centrifugal_coriolis ? 2 * omega * V : 0.0;
+    const double ax = omega * omega * R * std::sin(zeta), ay = omega * omega * (y - R * std::cos(zeta)) - coriolis;
+    EXPECT_NEAR(b.force_ratio, std::hypot(ax, ay) / (N * standard_gravity), 1e-12) << scenario;
+    EXPECT_NEAR(b.mu, ax / std::abs(ay), 1e-12) << scenario;
+  }
+}
+
+// A pile settled in a strongly curved centrifugal field (R = 7.4 H0) weighs on the base what
+// body_force_balance says from its centre of mass: about 2.5% less than m N g, and leaning
+// further down the slope than tan(zeta). It still creeps a little after the field changed,
+// so the balance counts the change of its momentum P too: F_base = m a - dP/dt.
+TEST(BodyForce, SettledPileInACurvedFieldWeighsWhatItsCentreOfMassSays) {
+  const io::Case c = small_case({"run.settle_tolerance=1e-5", "field.slope_deg=10", "field.scenario=centrifugal",
+                                 "field.N=1", "field.log_R_over_H0=2"});
+  System s = scenario::build_chute(c);
+  Engine engine(s, c.run.skin_d * c.material.diameter);
+  ASSERT_TRUE(scenario::settle(engine, c).converged);
+  const double H0 = 20 * c.material.diameter;
+  scenario::apply_flow_field(s, c, H0);
+  engine.refresh();
+  engine.run(20000);  // settles again under the new field
+  const double mass = s.particles.flowing_mass();
+  const Vec3 p0 = mass * study::flowing_centre(s.particles).second;
+  Vec3 force{}, centre{};
+  const int steps = 20000, every = 50;
+  for (int k = 0; k < steps; ++k) {
+    if (k % every == 0) centre += study::flowing_centre(s.particles).first / (steps / every);
+    engine.step();
+    force += engine.base_force() / steps;
+  }
+  const Vec3 momentum_rate = (mass * study::flowing_centre(s.particles).second - p0) / (steps * s.dt);
+  const auto b = study::body_force_balance(c, H0, centre, {});
+  const Vec3 expected = b.force_ratio * mass * c.field.N * standard_gravity *
+                        Vec3{b.mu, -1.0, 0.0} / std::hypot(b.mu, 1.0) - momentum_rate;
+  EXPECT_LT(b.force_ratio, 0.99);  // far from the uniform field's 1: the test means something
+  EXPECT_GT(b.mu, std::tan(10 * std::numbers::pi / 180) * 1.005);
+  EXPECT_NEAR(norm(force) / norm(expected), 1.0, 1e-3);
+  EXPECT_NEAR(force.x / std::abs(force.y), expected.x / std::abs(expected.y), 1e-3);
+  EXPECT_LT(std::abs(force.z) / norm(expected), 1e-3);
 }
 
 TEST(Chute, SameCaseSameThreadsSameBits) {

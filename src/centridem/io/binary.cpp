@@ -55,14 +55,22 @@ void write_bytes_atomic(const std::filesystem::path& file, const char* data, std
   std::filesystem::rename(tmp, file);
 }
 
-BinaryReader::BinaryReader(const std::filesystem::path& file, const char (&magic)[9]) : file_(file) {
+BinaryReader::BinaryReader(const std::filesystem::path& file, const char (&magic)[9])
+    : BinaryReader(file, {std::string_view(magic, 8)}) {}
+
+BinaryReader::BinaryReader(const std::filesystem::path& file, std::initializer_list<std::string_view> magics)
+    : file_(file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) fail("cannot be read");
   bytes_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (bytes_.size() < 16) fail("truncated");
   std::uint64_t sum;
   std::memcpy(&sum, bytes_.data() + bytes_.size() - 8, 8);
-  if (std::memcmp(bytes_.data(), magic, 8) != 0) fail("is not a file of this kind or version");
+  const std::string_view head(bytes_.data(), 8);
+  version_ = magics.size();
+  for (std::size_t k = 0; k < magics.size(); ++k)
+    if (magics.begin()[k] == head) version_ = k;
+  if (version_ == magics.size()) fail("is not a file of this kind or version");
   if (fnv1a(bytes_.data(), bytes_.size() - 8) != sum) fail("is corrupt (checksum mismatch)");
   bytes_.resize(bytes_.size() - 8);
   pos_ = 8;

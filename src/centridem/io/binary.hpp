@@ -5,8 +5,10 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace centridem::io {
@@ -48,6 +50,10 @@ class BinaryReader {
   // Reads and verifies a file written by BinaryWriter::write; throws std::runtime_error
   // naming the file and what is wrong.
   BinaryReader(const std::filesystem::path& file, const char (&magic)[9]);
+  // The same for a file of any of `magics`, 8 characters each: the current format and the
+  // older ones its reader still understands. version() is the index of the file's magic.
+  BinaryReader(const std::filesystem::path& file, std::initializer_list<std::string_view> magics);
+  std::size_t version() const { return version_; }
   template <class T>
   T get() {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -81,6 +87,7 @@ class BinaryReader {
   std::filesystem::path file_;
   std::vector<char> bytes_;
   std::size_t pos_ = 0;
+  std::size_t version_ = 0;
 };
 
 }  // namespace centridem::io

@@ -71,6 +71,9 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["mu_eff_error"] = number(r.mu_eff_error);
   j["basal_force_ratio"] = number(r.basal_force_ratio);
   j["basal_force_ratio_error"] = number(r.basal_force_ratio_error);
+  j["body_force_ratio"] = number(r.balance.force_ratio);
+  j["mu_body"] = number(r.balance.mu);
+  j["body_force_source"] = "particles";
   j["phi_star"] = number(r.flow.phi_star);
   j["phi_star_error"] = number(r.phi_star_error);
   j["flow_height_d"] = number(r.flow.h / d);

@@ -252,6 +252,19 @@ double surface_velocity(const Profiles& p, double h, double d) {
 
 double depth_averaged_velocity(const Profiles& p, double h) { return band_velocity(p, 0.0, h); }
 
+MassCentre mass_centre(const Profiles& p) {
+  double mass = 0, height = 0;
+  Vec3 momentum{};
+  for (std::size_t k = 0; k < p.y.size(); ++k) {
+    if (!(p.phi[k] > 0) || !std::isfinite(p.ux[k])) continue;
+    mass += p.phi[k];
+    height += p.phi[k] * p.y[k];
+    momentum += p.phi[k] * Vec3{p.ux[k], p.uy[k], p.uz[k]};
+  }
+  if (!(mass > 0)) return {std::nan(""), {}};
+  return {height / mass, momentum / mass};
+}
+
 std::vector<std::vector<double>> ProfileAccumulator::sums() const {
   std::vector<std::vector<double>> out{phi_sum_, w_sum_, wvx_, wvy_, wvz_, wdv2_};
   for (const auto& s : s_sum_) out.push_back(s);

@@ -126,4 +126,15 @@ double surface_velocity(const Profiles& p, double h, double d);
 // mass (uniform density), i.e. the depth-averaged velocity of the Froude number.
 double depth_averaged_velocity(const Profiles& p, double h);
 
+// The centre of mass of the flowing particles as the profiles see it, over every slab (also
+// above h): the phi-weighted mean height (m above the base) and velocity (m/s). The parts of
+// particles below the base's top, between its bumps, are left out as in every profile. With
+// the field linear in position and velocity, this is what the mean body force needs.
+struct MassCentre {
+  double height = 0.0;
+  Vec3 velocity{};
+};
+// NaN height if the profiles hold no flowing mass.
+MassCentre mass_centre(const Profiles& p);
+
 }  // namespace centridem::measure

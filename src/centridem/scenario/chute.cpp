@@ -162,16 +162,15 @@ SettleResult settle(Engine& engine, const io::Case& c, const std::function<void(
   return {s.time - start, ke, false};
 }
 
-void apply_flow_field(System& s, const io::Case& c, double H0) {
+Field flow_field(const io::Case& c, double H0) {
   const Vec3 g_extra{c.field.g_extra[0], c.field.g_extra[1], c.field.g_extra[2]};
   const double slope = slope_radians(c);
-  if (c.field.scenario == Scenario::ng) {
-    s.field = uniform_field(c.field.N, slope, g_extra);
-  } else {
-    const double R = H0 * std::exp(c.field.log_R_over_H0);
-    s.field = rotating_field(c.field.scenario, c.field.N, R, slope, c.field.sense, chute_layout(c).base_centre, g_extra);
-  }
+  if (c.field.scenario == Scenario::ng) return uniform_field(c.field.N, slope, g_extra);
+  const double R = H0 * std::exp(c.field.log_R_over_H0);
+  return rotating_field(c.field.scenario, c.field.N, R, slope, c.field.sense, chute_layout(c).base_centre, g_extra);
 }
+
+void apply_flow_field(System& s, const io::Case& c, double H0) { s.field = flow_field(c, H0); }
 
 namespace {
 constexpr char packing_magic[8] = {'C', 'D', 'E', 'M', 'P', 'K', '0', '2'};

@@ -47,7 +47,9 @@ SettleResult settle(Engine&, const io::Case&, const std::function<void(double, d
 
 double kinetic_energy_per_flowing_particle(const Particles&);
 
-// Switches the settled sample to the case's field: R = H0 exp(log_R_over_H0).
+// The case's flow field, R = H0 exp(log_R_over_H0) in the rotating scenarios.
+Field flow_field(const io::Case&, double H0);
+// Switches the settled sample to that field.
 void apply_flow_field(System&, const io::Case&, double H0);
 
 // A packing or flowing state, bit for bit: positions, velocities, spins, radii, masses and

@@ -120,6 +120,24 @@ theory::FlowParams flow_params(const ChuteResult& r, const io::Case& c) {
   return flow_params(r.flow.h, r.flow.phi_star, r.omega, c);
 }
 
+std::pair<Vec3, Vec3> flowing_centre(const Particles& p) {
+  double mass = 0;
+  Vec3 x{}, v{};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    mass += p.mass[i];
+    x += p.mass[i] * Vec3{p.x[i], p.y[i], p.z[i]};
+    v += p.mass[i] * Vec3{p.vx[i], p.vy[i], p.vz[i]};
+  }
+  return mass > 0 ? std::pair{x / mass, v / mass} : std::pair{Vec3{}, Vec3{}};
+}
+
+BodyForceBalance body_force_balance(const io::Case& c, double H0, const Vec3& centre, const Vec3& velocity) {
+  const Field field = scenario::flow_field(c, H0);
+  const Vec3 a = field.acceleration(centre) + field.coriolis_acceleration(velocity);
+  return {norm(a) / (c.field.N * standard_gravity), a.x / std::abs(a.y)};
+}
+
 double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::string& model, double y) {
   const auto fp = flow_params(r, c);
   if (model == "bagnold") return theory::bagnold_velocity(y, r.bagnold_fit.I, fp);
@@ -153,6 +171,10 @@ struct MeasurementState {
   std::vector<std::vector<double>> all_sums;            // of the whole measurement's profiles
   std::vector<int> block_snapshots;
   std::vector<std::vector<std::vector<double>>> block_sums;  // of each error block's profiles
+  // The flowing mass's centre (m, box coordinates) and mean velocity (m/s), summed over the
+  // snapshots: what the mean body force needs (body_force_balance).
+  Vec3 centre_position_sum{}, centre_velocity_sum{};
+  int centre_snapshots = 0;
 };
 
 void put_sums(io::BinaryWriter& w, const std::vector<std::vector<double>>& sums) {
@@ -166,7 +188,12 @@ std::vector<std::vector<double>> get_sums(io::BinaryReader& in) {
 }
 
 // 03: the measurement state was added (02 checkpoints restarted an interrupted measurement).
-constexpr char checkpoint_magic[9] = "CDEMCK03";
+// 04: the flowing mass's centre summed over the measurement's snapshots. A 03 checkpoint taken
+// during the measurement resumes with those sums empty: they then cover the snapshots after
+// the resume, which in a steady flow changes the body-force balance by far less than its
+// error bar.
+constexpr char checkpoint_magic[9] = "CDEMCK04";
+constexpr char checkpoint_magic_03[9] = "CDEMCK03";
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ChuteResult& r,
                      const FlowDetector& f, const MeasurementState& m, const System& s) {
@@ -192,6 +219,7 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
   w.put_vector(m.block_snapshots);
   w.put<std::uint64_t>(m.block_sums.size());
   for (const auto& b : m.block_sums) put_sums(w, b);
+  w.put(m.centre_position_sum); w.put(m.centre_velocity_sum); w.put(m.centre_snapshots);
   w.write(file, checkpoint_magic);
 }
 
@@ -199,7 +227,7 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
 // one an uninterrupted run would take.
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ChuteResult& r, FlowDetector& f,
                      MeasurementState& m, System& s) {
-  io::BinaryReader in(file, checkpoint_magic);
+  io::BinaryReader in(file, {checkpoint_magic, checkpoint_magic_03});
   // Compared as parsed by this build, so keys added since (with their defaults) do not
   // orphan an older checkpoint.
   const std::string stored = in.get_string();
@@ -231,6 +259,9 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Chute
   m.block_snapshots = in.get_vector<int>();
   m.block_sums.resize(in.get<std::uint64_t>());
   for (auto& b : m.block_sums) b = get_sums(in);
+  if (in.version() == 0) {
+    m.centre_position_sum = in.get<Vec3>(); m.centre_velocity_sum = in.get<Vec3>(); m.centre_snapshots = in.get<int>();
+  }
   const std::size_t n = p.x.size();
   for (const auto* v : {&p.vz, &p.tz, &p.inv_inertia})
     if (v->size() != n) throw std::runtime_error(file.string() + " is inconsistent (array sizes differ)");
@@ -468,6 +499,10 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
       acc.add_snapshot(view_of(s.particles), contacts);
       block_profiles[block].add_snapshot(view_of(s.particles), contacts);
       m.contacts_sum += static_cast<double>(engine.contact_count());
+      const auto [position, velocity] = flowing_centre(s.particles);
+      m.centre_position_sum += position;
+      m.centre_velocity_sum += velocity;
+      ++m.centre_snapshots;
     }
     if (next % sample_steps == 0) {
       flow.h = snapshot_flow_height(c, s).h;
@@ -512,6 +547,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.flow_height_error = standard_error(hs);
     r.surface_velocity_error = standard_error(us);
   }
+  if (m.centre_snapshots > 0)
+    r.balance = body_force_balance(c, r.H0, m.centre_position_sum / m.centre_snapshots,
+                                   m.centre_velocity_sum / m.centre_snapshots);
   {
     std::vector<double> t, u;
     for (const TimeseriesRow& row : r.timeseries)

@@ -6,6 +6,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "centridem/engine/engine.hpp"
@@ -31,6 +32,20 @@ struct TimeseriesRow {
   Vec3 base_force;           // N, force of the flow on the base
 };
 
+// What the steady momentum balance asks of the base. The flowing mass's mean body
+// acceleration is the field at its centre of mass (m, box coordinates) plus Coriolis at its
+// mean velocity (m/s), exactly, the field being linear in both. Once the flow is steady,
+// basal_force_ratio must equal force_ratio = |a| / (N g) and mu_eff must equal
+// mu = a_x / |a_y|: 1 and tan(zeta) in the Ng field, and in the rotating frame the departures
+// from them that the curvature and Coriolis make.
+struct BodyForceBalance {
+  double force_ratio = 0, mu = 0;
+};
+BodyForceBalance body_force_balance(const io::Case&, double H0, const Vec3& centre, const Vec3& velocity);
+// The flowing particles' centre of mass (m, their positions in the box, as the field sees
+// them) and mean velocity (m/s).
+std::pair<Vec3, Vec3> flowing_centre(const Particles&);
+
 struct ChuteResult {
   double H0 = 0;               // m
   double settle_time = 0;      // s of compaction
@@ -55,6 +70,8 @@ struct ChuteResult {
   // detector's quantity, in the time series) from the start to the end of the measurement, by
   // a line through error_blocks block means (measure::block_trend), and its standard error.
   double surface_drift = std::nan(""), surface_drift_error = std::nan("");
+  // From the flowing mass's centre and mean velocity averaged over the measurement's snapshots.
+  BodyForceBalance balance{std::nan(""), std::nan("")};
   theory::FitResult bagnold_fit;
   std::vector<theory::FitResult> coriolis_fits;  // local, article, column (rotating with Coriolis)
   theory::FitResult headline_fit;

@@ -16,6 +16,7 @@
 #include "centridem/io/case.hpp"
 #include "centridem/io/outputs.hpp"
 #include "centridem/measure/trend.hpp"
+#include "centridem/scenario/chute.hpp"
 #include "centridem/study/chute_run.hpp"
 #include "centridem/theory/curvature.hpp"
 #include "centridem/theory/mu_i.hpp"
@@ -160,42 +161,35 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
                    "surface_velocity_error)"}};
 }
 
-// Summaries written before the run measured surface_velocity_drift get it here, from the
-// case's timeseries.csv by the same measure::block_trend over the same samples (those from
-// the start of the measurement, steady_time, on).
-void add_drift_from_timeseries(json& s, const fs::path& case_dir) {
-  if (s.contains("surface_velocity_drift")) return;
-  std::ifstream in(case_dir / "timeseries.csv");
-  const double t0 = number_or_nan(s, "steady_time"), dt = number_or_nan(s, "dt");
-  if (!in || !std::isfinite(t0) || !std::isfinite(dt)) return;
+
+// Numeric columns of one of a case's CSV files (timeseries.csv, profiles.csv), by header name;
+// nothing if the file, a column or a number is missing or damaged.
+std::optional<std::map<std::string, std::vector<double>>> read_csv_columns(const fs::path& file,
+                                                                          const std::vector<std::string>& names) {
+  std::ifstream in(file);
+  if (!in) return std::nullopt;
   std::string line;
-  std::optional<std::size_t> t_col, u_col;
-  std::vector<double> t, u;
+  std::vector<std::size_t> index;
+  std::map<std::string, std::vector<double>> out;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
     const auto cells = split_csv_line(line);
-    if (!t_col) {
-      for (std::size_t k = 0; k < cells.size(); ++k) {
-        if (cells[k] == "t") t_col = k;
-        if (cells[k] == "surface_velocity") u_col = k;
+    if (index.empty()) {
+      for (const auto& n : names) {
+        const auto at = std::find(cells.begin(), cells.end(), n);
+        if (at == cells.end()) return std::nullopt;
+        index.push_back(static_cast<std::size_t>(at - cells.begin()));
       }
-      if (!t_col || !u_col) return;
       continue;
     }
-    if (cells.size() <= std::max(*t_col, *u_col)) return;
     try {
-      const double tk = std::stod(cells[*t_col]);
-      if (tk < t0 - 0.5 * dt) continue;
-      t.push_back(tk);
-      u.push_back(std::stod(cells[*u_col]));
-    } catch (const std::exception&) {  // a damaged file: no drift rather than a wrong one
-      return;
+      for (std::size_t k = 0; k < names.size(); ++k) out[names[k]].push_back(std::stod(cells.at(index[k])));
+    } catch (const std::exception&) {
+      return std::nullopt;
     }
   }
-  if (const auto trend = measure::block_trend(t, u, study::error_blocks)) {
-    s["surface_velocity_drift"] = trend->relative_change();
-    s["surface_velocity_drift_error"] = trend->relative_change_error();
-  }
+  if (index.empty()) return std::nullopt;
+  return out;
 }
 
 // The case a summary records (its case_toml), or nothing if it has none that parses. Its input
@@ -208,6 +202,51 @@ std::optional<io::Case> recorded_case(const json& s) {
                           {"run.packing=''", "run.start_state=''"});
   } catch (const io::CaseError&) {
     return std::nullopt;
+  }
+}
+
+// Summaries written before the runs measured them get, from the case's own files and by the
+// same functions as the run:
+//  - surface_velocity_drift (timeseries.csv, the samples from steady_time on);
+//  - body_force_ratio and mu_body from profiles.csv and the recorded case, at mid-box and the
+//    profiles' mean height and velocity (body_force_source "profiles"). The profiles leave out
+//    the parts of particles below the base's top, slow ones, so their mean velocity is 0.3-2%
+//    above the particles' own, and with Coriolis the ratio comes out high by up to ~0.1%.
+void add_missing_measurements(json& s, const fs::path& case_dir) {
+  if (!s.contains("surface_velocity_drift")) {
+    const double t0 = number_or_nan(s, "steady_time"), dt = number_or_nan(s, "dt");
+    if (const auto ts = read_csv_columns(case_dir / "timeseries.csv", {"t", "surface_velocity"});
+        ts && std::isfinite(t0) && std::isfinite(dt)) {
+      std::vector<double> t, u;
+      for (std::size_t k = 0; k < ts->at("t").size(); ++k)
+        if (ts->at("t")[k] >= t0 - 0.5 * dt) {
+          t.push_back(ts->at("t")[k]);
+          u.push_back(ts->at("surface_velocity")[k]);
+        }
+      if (const auto trend = measure::block_trend(t, u, study::error_blocks)) {
+        s["surface_velocity_drift"] = trend->relative_change();
+        s["surface_velocity_drift_error"] = trend->relative_change_error();
+      }
+    }
+  }
+  if (!s.contains("body_force_ratio")) {
+    const auto c = recorded_case(s);
+    const double H0 = number_or_nan(s, "H0_d") * (c ? c->material.diameter : std::nan(""));
+    if (auto p = read_csv_columns(case_dir / "profiles.csv", {"y", "phi", "ux", "uy", "uz"}); p && std::isfinite(H0)) {
+      measure::Profiles prof;
+      prof.y = std::move(p->at("y"));
+      prof.phi = std::move(p->at("phi"));
+      prof.ux = std::move(p->at("ux"));
+      prof.uy = std::move(p->at("uy"));
+      prof.uz = std::move(p->at("uz"));
+      const auto centre = measure::mass_centre(prof);
+      const auto layout = scenario::chute_layout(*c);
+      const Vec3 position{layout.base_centre.x, layout.base_top + centre.height, layout.base_centre.z};
+      const auto b = study::body_force_balance(*c, H0, position, centre.velocity);
+      s["body_force_ratio"] = b.force_ratio;
+      s["mu_body"] = b.mu;
+      s["body_force_source"] = "profiles";
+    }
   }
 }
 
@@ -419,7 +458,7 @@ CollectSummary collect(const fs::path& dir) {
     const auto problem = summary_problem(dir / r.name, nullptr);
     if (!problem) {
       r.summary = read_json(dir / r.name / "summary.json");
-      add_drift_from_timeseries(*r.summary, dir / r.name);
+      add_missing_measurements(*r.summary, dir / r.name);
       r.status = "ok";
       ++out.ok;
       for (const auto& [k, v] : summary_columns(*r.summary))
