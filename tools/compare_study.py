@@ -51,22 +51,48 @@ def case_table(folder, rows):
     start = {}
     if manifest.exists():
         start = {c["name"]: c.get("start_from") or "rest" for c in json.loads(manifest.read_text()).get("cases", [])}
-    lines = ["| case | started from | steady at (s of flow) | drift while measured (%) | flow (s) | wall (min) | "
-             "u(h) (m/s) | mu_eff | f_b/(m N g) | phi* | h/d | I_fit |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | started from | steady at (s of flow) | flow (s) | wall (min) | u(h) (m/s) | mu_eff | "
+             "f_b/(m N g) | phi* | h/d | I_fit |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         def cell(key, digits=4):
             return with_error(r, key, digits) or "-"
         steady = f"{r['steady_time']:.3g}" if r.get("steady") == "true" and isinstance(r.get("steady_time"), float) \
             else "never (measured at the budget's end)"
         wall = f"{r['wall_time'] / 60:.0f}" if isinstance(r.get("wall_time"), float) else "-"
-        drift, drift_error = r.get("surface_velocity_drift"), r.get("surface_velocity_drift_error")
-        drift = f"{100 * drift:+.2f} +/- {100 * drift_error:.2f}" if isinstance(drift, float) and isinstance(drift_error, float) \
-            else "-"
-        lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {drift} | {r.get('flow_time', 0):.3g} | {wall} | "
+        lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {r.get('flow_time', 0):.3g} | {wall} | "
                      f"{cell('surface_velocity')} | {cell('mu_eff')} | {cell('basal_force_ratio')} | {cell('phi_star')} | "
                      f"{cell('flow_height_d')} | {cell('I_fit')} |")
     return "\n".join(lines) + "\n"
+
+
+def sigmas(r, key, expected_key):
+    """How many of its standard errors a measured value lies from what the balance expects."""
+    v, e, x = r.get(key), r.get(key + "_error"), r.get(expected_key)
+    if not all(isinstance(a, float) for a in (v, e, x)) or e <= 0:
+        return "-"
+    return f"{(v - x) / e:+.1f}"
+
+
+def steadiness_table(rows):
+    """Per case: the top layer's drift over the measurement, and the measured basal force
+    beside what the steady momentum balance asks (the body force at the centre of mass)."""
+    lines = ["| case | drift of u while measured (%) | f_b/(m N g) | balance | (sigmas) | mu_eff | balance | (sigmas) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        drift, drift_error = r.get("surface_velocity_drift"), r.get("surface_velocity_drift_error")
+        drift = f"{100 * drift:+.2f} +/- {100 * drift_error:.2f}" if isinstance(drift, float) and isinstance(drift_error, float) \
+            else "-"
+        source = " (p)" if r.get("body_force_source") == "profiles" else ""
+
+        def num(key, digits=5):
+            return f"{r[key]:.{digits}g}" if isinstance(r.get(key), float) else "-"
+        lines.append(f"| {r['case']} | {drift} | {with_error(r, 'basal_force_ratio', 5) or '-'} | {num('body_force_ratio')}{source} | "
+                     f"{sigmas(r, 'basal_force_ratio', 'body_force_ratio')} | {with_error(r, 'mu_eff', 4) or '-'} | "
+                     f"{num('mu_body', 4)}{source} | {sigmas(r, 'mu_eff', 'mu_body')} |")
+    return ("\n".join(lines) + "\n\nDrift: the relative change of the top layer's velocity over the measurement, from a line "
+            "through 10 block means. Balance: the body force on the flowing mass at its centre of mass, which a steady "
+            "flow's basal force equals; (p): taken from profiles.csv for a case run before the runs measured it, which "
+            "puts it up to ~0.1% high with Coriolis (docs/outputs.md).\n")
 
 
 def main(folder):
@@ -118,6 +144,7 @@ def main(folder):
             cases(len([r for r in cor if isinstance(r.get(key), float)])))
     table = "\n".join(["| quantity | centridem | the study | from |", "|---|---|---|---|"] + out) + "\n"
     table += "\n" + case_table(folder, rows)
+    table += "\n" + steadiness_table(rows)
     (folder / "comparison.md").write_text(
         "<!-- written by tools/compare_study.py from results.csv and exponents.json; do not edit -->\n" + table)
     print(table, end="")

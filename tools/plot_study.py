@@ -138,9 +138,10 @@ def fig06(folder, rows, out):
 MODEL_STYLES = {"local": (0, (5, 2)), "article": (0, (1, 1.5)), "column": (0, (6, 2, 1, 2))}
 
 
-def radius_panels(axes, rows, value, error, hline=None, hlabel=None, models=None):
+def radius_panels(axes, rows, value, error, hline=None, hlabel=None, models=None, expected=None):
     """One axis per rotating scenario present, a line per N; Ng (no radius) as dashed levels.
-    models: for centrifugal+coriolis, {model: value(row)} drawn as thin lines per N."""
+    models: for centrifugal+coriolis, {model: value(row)} drawn as thin lines per N.
+    expected: (column, label) of what a balance predicts, drawn as open markers per N."""
     rot = [s for s in ROTATING if by_scenario(rows, s)]
     ng = by_scenario(rows, "Ng")
     colours = n_colours(rows)
@@ -153,6 +154,11 @@ def radius_panels(axes, rows, value, error, hline=None, hlabel=None, models=None
             if at_n:
                 ax.errorbar([r["R_over_h"] for r in at_n], [value(r) for r in at_n], yerr=[error(r) for r in at_n],
                             fmt="-", marker=MARKERS[scen], color=colours[n], label=f"N = {n:g}", capsize=2)
+            if expected and at_n:
+                pts = [(r["R_over_h"], r[expected[0]]) for r in at_n if isinstance(r.get(expected[0]), float)]
+                if pts:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], ls=":", lw=0.8, marker=MARKERS[scen], mfc="none",
+                            ms=9, color=colours[n], label=expected[1] if n == min(r["N"] for r in sel) else None)
             for model, predicted in (models or {}).items() if scen == "centrifugal+coriolis" else []:
                 pts = [(r["R_over_h"], predicted(r)) for r in at_n if predicted(r) is not None]
                 if pts:
@@ -177,19 +183,20 @@ def block_error(key):
     return error
 
 
-def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel=None, models=None, second=None):
+def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel=None, models=None, second=None,
+                   expected=None):
     """Against R/h, one panel per rotating scenario; `second` = (key, ylabel) adds a row below.
     With Ng cases only, against N instead."""
-    panels = [(key, ylabel, value or (lambda r: r.get(key)), hline, hlabel, models)]
+    panels = [(key, ylabel, value or (lambda r: r.get(key)), hline, hlabel, models, expected)]
     if second:
-        panels.append((second[0], second[1], lambda r: r.get(second[0]), None, None, None))
+        panels.append((second[0], second[1], lambda r: r.get(second[0]), None, None, None, None))
     rot = [s for s in ROTATING if by_scenario(rows, s)]
     ng = by_scenario(rows, "Ng")
     if not rot and not ng:
         return empty_figure(out, title)
     if not rot:  # only Ng: no radius to plot against
         fig, axes = plt.subplots(len(panels), 1, figsize=(5, 4 * len(panels)), squeeze=False)
-        for ax, (k, label, val, hl, hll, _) in zip(axes[:, 0], panels):
+        for ax, (k, label, val, hl, hll, _, _) in zip(axes[:, 0], panels):
             pts = sorted((r["N"], val(r)) for r in ng if val(r) is not None)
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "ks-", label="Ng")
             n_axis(ax, ng)
@@ -203,8 +210,8 @@ def against_radius(rows, out, key, ylabel, title, value=None, hline=None, hlabel
         plt.close(fig)
         return
     fig, axes = plt.subplots(len(panels), len(rot), figsize=(5 * len(rot), 4 * len(panels)), squeeze=False, sharey="row")
-    for row, (k, label, val, hl, hll, mod) in enumerate(panels):
-        radius_panels(axes[row], rows, val, block_error(k), hl, hll, mod)
+    for row, (k, label, val, hl, hll, mod, exp) in enumerate(panels):
+        radius_panels(axes[row], rows, val, block_error(k), hl, hll, mod, exp)
         axes[row][0].set_ylabel(label)
     fig.suptitle(title)
     fig.tight_layout()
@@ -442,9 +449,13 @@ def main(folder):
             "centrifugal case's I)", value=u_over_ustar,
             models={m: (lambda r, m=m: r.get("u_surface_over_u_star_" + m)) for m in ["local", "article", "column"]})),
         ("fig11_basal_force", lambda p: against_radius(rows, p, "basal_force_ratio", "f_b / (m N g)",
-                                                       "Fig. 11: basal force against R/h", hline=1.0, hlabel="1")),
-        ("fig12_mu_eff", lambda p: against_radius(rows, p, "mu_eff", "mu_eff", "Fig. 12: effective friction against R/h",
-                                                  hline=tan_zeta, hlabel=f"tan {slope:g} deg" if slope else None)),
+                                                       "Fig. 11: basal force against R/h (open: the steady momentum "
+                                                       "balance)", hline=1.0, hlabel="1",
+                                                       expected=("body_force_ratio", "balance"))),
+        ("fig12_mu_eff", lambda p: against_radius(rows, p, "mu_eff", "mu_eff", "Fig. 12: effective friction against R/h "
+                                                  "(open: the steady momentum balance)", hline=tan_zeta,
+                                                  hlabel=f"tan {slope:g} deg" if slope else None,
+                                                  expected=("mu_body", "balance"))),
         ("fig13_coriolis_slowdown", lambda p: fig13(rows, expo, p)),
     ]
     failed = 0
