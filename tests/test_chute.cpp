@@ -137,6 +137,53 @@ TEST(BodyForce, SettledPileInACurvedFieldWeighsWhatItsCentreOfMassSays) {
   EXPECT_LT(std::abs(force.z) / norm(expected), 1e-3);
 }
 
+// By dimensional analysis a chute in any of the three fields depends on N only through the
+// stiffness number kappa = k d / (m N g), restitution, friction, slope and dt / t_c being fixed:
+// the case (N, k) and the case (N / a, k / a) are one flow, its times stretched by sqrt(a) and
+// its velocities shrunk by it. So the engine must hold no scale of its own (a speed threshold,
+// a length in metres): the same steps from the same packing give the same positions. This is
+// also why, in the Ng field, any change of the rheology with N is a change with kappa.
+TEST(Scaling, TheFlowDependsOnNOnlyThroughTheStiffnessNumber) {
+  const io::Case settle_case = small_case({"run.settle_tolerance=1e-3"});
+  System packed = scenario::build_chute(settle_case);
+  {
+    Engine engine(packed, settle_case.run.skin_d * settle_case.material.diameter);
+    ASSERT_TRUE(scenario::settle(engine, settle_case).converged);
+  }
+  for (std::size_t i = 0; i < packed.particles.size(); ++i) {  // at rest in both cases' units
+    packed.particles.set_velocity(i, {});
+    packed.particles.set_spin(i, {});
+  }
+  const auto packing = centridem::testing::test_path("scaling-packing.bin");
+  scenario::save_packing(packed, packing);
+  const double a = 50, H0 = 15 * settle_case.material.diameter;
+  for (const char* field : {"Ng", "centrifugal", "centrifugal+coriolis"}) {
+    auto flow = [&](double N, double k) {
+      const io::Case c = small_case({std::string("field.scenario=") + field, "field.N=" + std::to_string(N),
+                                     "material.stiffness=" + std::to_string(k), "field.log_R_over_H0=3"});
+      System s = scenario::chute_system(c);
+      scenario::load_packing(s, packing);
+      scenario::apply_flow_field(s, c, H0);
+      Engine engine(s, c.run.skin_d * c.material.diameter);
+      engine.run(4000);
+      return std::pair{s.dt, s.particles};
+    };
+    const auto [dt_strong, strong] = flow(a, 100);
+    const auto [dt_weak, weak] = flow(1, 100 / a);
+    EXPECT_NEAR(dt_weak / dt_strong, std::sqrt(a), 1e-12 * std::sqrt(a)) << field;
+    double dx = 0, dv = 0, v = 0;
+    for (std::size_t i = 0; i < strong.size(); ++i) {
+      dx = std::max(dx, norm(strong.position(i) - weak.position(i)));
+      dv = std::max(dv, norm(strong.velocity(i) - std::sqrt(a) * weak.velocity(i)));
+      v = std::max(v, norm(strong.velocity(i)));
+    }
+    EXPECT_GT(v, 1e-3) << field;  // the pile has started to flow
+    EXPECT_LT(dx / settle_case.material.diameter, 1e-9) << field;  // rounding: measured 1e-12
+    EXPECT_LT(dv / v, 1e-8) << field;                              // measured 1e-10
+  }
+  std::filesystem::remove(packing);
+}
+
 TEST(Chute, SameCaseSameThreadsSameBits) {
   const io::Case c = small_case();
   for (int threads : {1, 2}) {
