@@ -104,7 +104,7 @@ TEST(BodyForce, BalanceOfTheFieldAtTheCentreOfMass) {
 }
 
 // A pile settled in a strongly curved centrifugal field (R = 7.4 H0) weighs on the base what
-// body_force_balance says from its centre of mass: about 2.5% less than m N g, and leaning
+// body_force_balance says from its centre of mass: a few percent less than m N g, and leaning
 // further down the slope than tan(zeta). It still creeps a little after the field changed,
 // so the balance counts the change of its momentum P too: F_base = m a - dP/dt.
 TEST(BodyForce, SettledPileInACurvedFieldWeighsWhatItsCentreOfMassSays) {
