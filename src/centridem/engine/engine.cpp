@@ -151,10 +151,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   Particles& p = sys_.particles;
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
-  integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
-  rotate_half(b.begin, b.end);
-  integrator::drift(p, sys_.box, sys_.dt, b.begin, b.end);
-  rotate_half(b.begin, b.end);
+  integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
   moved_[t] = neighbors_.moved(p, sys_.box, b.begin, b.end);
 #pragma omp barrier
 #pragma omp single
@@ -177,16 +174,6 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
 }
 
-// Half of the step's Coriolis rotation, done exactly: velocities turn about e_z by
-// rate*dt/2 and spins (dw/dt = -W x w) by half that angle. No work is done.
-void Engine::rotate_half(std::size_t begin, std::size_t end) {
-  const double rate = sys_.field.velocity_rotation_rate();
-  if (rate == 0.0) return;
-  const double angle_v = 0.5 * rate * sys_.dt, angle_w = 0.25 * rate * sys_.dt;
-  integrator::rotate(sys_.particles, std::cos(angle_v), std::sin(angle_v), std::cos(angle_w), std::sin(angle_w),
-                     begin, end);
-}
-
 // Each thread sums the pair forces of its block of particles (as i) into its own buffer;
 // sum_forces then adds the buffers in thread order: no atomics, and for a given thread
 // count the same bits every run.
@@ -204,37 +191,38 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
 }
 
 // The threads' pair forces on [begin, end) summed in thread order, then the walls (each
-// particle's own, wall after wall).
+// particle's own, wall after wall), in one pass over the block.
 void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   Particles& p = sys_.particles;
   ThreadForces& mine = buffers_[t];
   double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
   const double* __restrict first = buffers_[0].sums.data();
-  for (std::size_t i = begin; i < end; ++i)
-    for (int c = 0; c < 6; ++c) sums[c][i] = first[6 * i + c];
   // Thread b only adds to particles from its own block on (every partner j exceeds its i),
   // so the blocks of threads b > t have nothing for this one.
-  for (int b = 1; b <= t; ++b) {
-    const double* __restrict part = buffers_[b].sums.data();
-    for (std::size_t i = begin; i < end; ++i)
-      for (int c = 0; c < 6; ++c) sums[c][i] += part[6 * i + c];
-  }
-  // The force on the base is the pair forces on its fixed particles; then they are zeroed,
-  // since fixed particles never move and their entries would only mislead.
-  for (std::size_t i = begin; i < end; ++i)
-    if (p.fixed[i]) mine.base += Vec3{sums[0][i], sums[1][i], sums[2][i]};
-  for (int c = 0; c < 6; ++c)
-    for (std::size_t i = begin; i < end; ++i) sums[c][i] = p.fixed[i] ? 0.0 : sums[c][i];
-  for (const PlaneWall& w : sys_.walls) {
-    for (std::size_t i = begin; i < end; ++i) {
-      visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
-        p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
-        p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
-        if (w.is_base) mine.base -= wf.on_i;
-        ++mine.contacts;
-      });
+  Vec3 on_fixed{}, on_base_wall{};
+  for (std::size_t i = begin; i < end; ++i) {
+    double f[6];
+    for (int c = 0; c < 6; ++c) f[c] = first[6 * i + c];
+    for (int b = 1; b <= t; ++b)
+      for (int c = 0; c < 6; ++c) f[c] += buffers_[b].sums[6 * i + c];
+    if (p.fixed[i]) {
+      // The force on the base is the pair forces on its fixed particles; theirs are then
+      // zeroed, since fixed particles never move and their entries would only mislead.
+      on_fixed += Vec3{f[0], f[1], f[2]};
+      for (double& x : f) x = 0.0;
+    } else {
+      for (const PlaneWall& w : sys_.walls) {
+        visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
+          f[0] += wf.on_i.x; f[1] += wf.on_i.y; f[2] += wf.on_i.z;
+          f[3] += wf.torque_i.x; f[4] += wf.torque_i.y; f[5] += wf.torque_i.z;
+          if (w.is_base) on_base_wall -= wf.on_i;
+          ++mine.contacts;
+        });
+      }
     }
+    for (int c = 0; c < 6; ++c) sums[c][i] = f[c];
   }
+  mine.base += on_fixed + on_base_wall;
 }
 
 Vec3 Engine::base_force() const {

@@ -52,7 +52,6 @@ class Engine {
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
   void advance(int t, int T, bool add_previous_base_force);
-  void rotate_half(std::size_t begin, std::size_t end);
   void pair_forces(int t, std::size_t begin, std::size_t end);
   void sum_forces(int t, std::size_t begin, std::size_t end);
   int prepare_team();

@@ -1,5 +1,7 @@
 #include "centridem/engine/integrator.hpp"
 
+#include <cmath>
+
 #include "centridem/core/vector_clones.hpp"
 
 namespace centridem::integrator {
@@ -23,11 +25,14 @@ struct Arrays {
         inv_inertia(p.inv_inertia.data()), fixed(p.fixed.data()) {}
 };
 
+// The field is copied: a local the loop's stores cannot reach, so the compiler may keep it in
+// registers and vectorise.
 template <bool rotating>
-inline void kick_loop(const Arrays a, const Field& f, double h, std::size_t begin, std::size_t end) {
+[[gnu::always_inline]] inline void kick_loop(const Arrays a, const Field& field, double h, std::size_t begin, std::size_t end) {
+  const Field f = field;
   for (std::size_t i = begin; i < end; ++i) {
     const double hi = a.fixed[i] ? 0.0 : h;
-    const Vec3 acc = rotating ? f.acceleration(Vec3{a.x[i], a.y[i], a.z[i]}) : f.uniform + f.g_extra;
+    const Vec3 acc = rotating ? f.rotating_acceleration(Vec3{a.x[i], a.y[i], a.z[i]}) : f.uniform + f.g_extra;
     a.vx[i] += hi * (a.fx[i] * a.inv_mass[i] + acc.x);
     a.vy[i] += hi * (a.fy[i] * a.inv_mass[i] + acc.y);
     a.vz[i] += hi * (a.fz[i] * a.inv_mass[i] + acc.z);
@@ -47,47 +52,99 @@ CENTRIDEM_VECTOR_CLONES void kick_rotating(const Arrays a, const Field& f, doubl
   kick_loop<true>(a, f, h, begin, end);
 }
 
-}  // namespace
-
-void kick(Particles& p, const Field& f, double h, std::size_t begin, std::size_t end) {
-  if (f.rotating())
-    kick_rotating(Arrays(p), f, h, begin, end);
-  else
-    kick_uniform(Arrays(p), f, h, begin, end);
+// The Coriolis turn of half a step, done exactly: cosine and sine of the velocities' angle
+// -s omega dt / 2, and of the spins' half of it (dw/dt = -W x w).
+struct Turn {
+  double cv, sv, cw, sw;
+};
+Turn half_step_turn(const Field& f, double dt) {
+  const double rate = f.velocity_rotation_rate();
+  const double angle_v = 0.5 * rate * dt, angle_w = 0.25 * rate * dt;
+  return {std::cos(angle_v), std::sin(angle_v), std::cos(angle_w), std::sin(angle_w)};
 }
 
-CENTRIDEM_VECTOR_CLONES void rotate(Particles& p, double cv, double sv, double cw, double sw, std::size_t begin, std::size_t end) {
-  const Arrays a(p);
+// (x, y) turned about e_z by the angle of cosine c and sine s.
+[[gnu::always_inline]] inline void turn_about_z(double& x, double& y, double c, double s) {
+  const double x0 = x, y0 = y;
+  x = c * x0 - s * y0;
+  y = s * x0 + c * y0;
+}
+
+// The stages kick, turn, drift, turn of one particle in turn: each particle's arithmetic is
+// exactly that of the separate stages, in one pass over the arrays. (The periodic wrap is a
+// loop of its own: its rare branch would stop the vectorisation.)
+template <bool rotating, bool coriolis>
+[[gnu::always_inline]] inline void opening_loop(const Arrays a, const Field& field, double h, double dt, const Turn turn,
+                                                std::size_t begin, std::size_t end) {
+  const Field f = field;
   for (std::size_t i = begin; i < end; ++i) {
     const bool still = a.fixed[i];
-    const double c1 = still ? 1.0 : cv, s1 = still ? 0.0 : sv;
-    const double c2 = still ? 1.0 : cw, s2 = still ? 0.0 : sw;
-    const double vx = a.vx[i], vy = a.vy[i];
-    a.vx[i] = c1 * vx - s1 * vy;
-    a.vy[i] = s1 * vx + c1 * vy;
-    const double wx = a.wx[i], wy = a.wy[i];
-    a.wx[i] = c2 * wx - s2 * wy;
-    a.wy[i] = s2 * wx + c2 * wy;
+    const double hi = still ? 0.0 : h, dti = still ? 0.0 : dt;
+    const double x = a.x[i], y = a.y[i], z = a.z[i];
+    const Vec3 acc = rotating ? f.rotating_acceleration(Vec3{x, y, z}) : f.uniform + f.g_extra;
+    double vx = a.vx[i] + hi * (a.fx[i] * a.inv_mass[i] + acc.x);
+    double vy = a.vy[i] + hi * (a.fy[i] * a.inv_mass[i] + acc.y);
+    const double vz = a.vz[i] + hi * (a.fz[i] * a.inv_mass[i] + acc.z);
+    double wx = a.wx[i] + hi * a.tx[i] * a.inv_inertia[i];
+    double wy = a.wy[i] + hi * a.ty[i] * a.inv_inertia[i];
+    const double wz = a.wz[i] + hi * a.tz[i] * a.inv_inertia[i];
+    const double c1 = still ? 1.0 : turn.cv, s1 = still ? 0.0 : turn.sv;
+    const double c2 = still ? 1.0 : turn.cw, s2 = still ? 0.0 : turn.sw;
+    if (coriolis) {
+      turn_about_z(vx, vy, c1, s1);
+      turn_about_z(wx, wy, c2, s2);
+    }
+    a.x[i] = x + dti * vx;
+    a.y[i] = y + dti * vy;
+    a.z[i] = z + dti * vz;
+    if (coriolis) {
+      turn_about_z(vx, vy, c1, s1);
+      turn_about_z(wx, wy, c2, s2);
+    }
+    a.vx[i] = vx; a.vy[i] = vy; a.vz[i] = vz;
+    a.wx[i] = wx; a.wy[i] = wy; a.wz[i] = wz;
   }
 }
 
-void drift(Particles& p, const Box& box, double dt, std::size_t begin, std::size_t end) {
-  const Arrays a(p);
-  for (std::size_t i = begin; i < end; ++i) {
-    const double dti = a.fixed[i] ? 0.0 : dt;
-    a.x[i] += dti * a.vx[i];
-    a.y[i] += dti * a.vy[i];
-    a.z[i] += dti * a.vz[i];
-  }
+CENTRIDEM_VECTOR_CLONES void opening_uniform(const Arrays a, const Field& f, double h, double dt, const Turn turn,
+                                             std::size_t begin, std::size_t end) {
+  opening_loop<false, false>(a, f, h, dt, turn, begin, end);
+}
+CENTRIDEM_VECTOR_CLONES void opening_centrifugal(const Arrays a, const Field& f, double h, double dt, const Turn turn,
+                                                 std::size_t begin, std::size_t end) {
+  opening_loop<true, false>(a, f, h, dt, turn, begin, end);
+}
+CENTRIDEM_VECTOR_CLONES void opening_coriolis(const Arrays a, const Field& f, double h, double dt, const Turn turn,
+                                              std::size_t begin, std::size_t end) {
+  opening_loop<true, true>(a, f, h, dt, turn, begin, end);
+}
+
+}  // namespace
+
+void opening(Particles& p, const Field& f, const Box& box, double dt, std::size_t begin, std::size_t end) {
+  const Turn turn = half_step_turn(f, dt);
+  if (f.velocity_rotation_rate() != 0.0)
+    opening_coriolis(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
+  else if (f.rotating())
+    opening_centrifugal(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
+  else
+    opening_uniform(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
   // Few particles cross a face in a step: a well-predicted compare for the others.
   const Vec3 L = box.length();
-  double* coordinate[3] = {a.x, a.y, a.z};
+  double* coordinate[3] = {p.x.data(), p.y.data(), p.z.data()};
   const double lo[3] = {box.lo.x, box.lo.y, box.lo.z}, length[3] = {L.x, L.y, L.z};
   for (int d = 0; d < 3; ++d) {
     if (!box.periodic[d]) continue;
     double* __restrict c = coordinate[d];
     for (std::size_t i = begin; i < end; ++i) c[i] = Box::wrap_coordinate(c[i], lo[d], length[d]);
   }
+}
+
+void kick(Particles& p, const Field& f, double h, std::size_t begin, std::size_t end) {
+  if (f.rotating())
+    kick_rotating(Arrays(p), f, h, begin, end);
+  else
+    kick_uniform(Arrays(p), f, h, begin, end);
 }
 
 }  // namespace centridem::integrator

@@ -12,9 +12,8 @@ namespace centridem::integrator {
 
 // v += h (F/m + a(x)), w += h T/I.
 void kick(Particles&, const Field&, double h, std::size_t begin, std::size_t end);
-// Velocities turned about e_z by the angle whose cosine and sine are (cv, sv), spins by (cw, sw).
-void rotate(Particles&, double cv, double sv, double cw, double sw, std::size_t begin, std::size_t end);
-// x += dt v, wrapped into the periodic box.
-void drift(Particles&, const Box&, double dt, std::size_t begin, std::size_t end);
+// The step up to the new forces, in one pass: kick(dt/2), turn, drift(dt) wrapped into the
+// periodic box, turn.
+void opening(Particles&, const Field&, const Box&, double dt, std::size_t begin, std::size_t end);
 
 }  // namespace centridem::integrator

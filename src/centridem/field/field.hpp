@@ -31,10 +31,9 @@ struct Field {
     return {w2 * (x.x - axis.x), w2 * (x.y - axis.y), 0.0};
   }
   // The position-dependent acceleration (m/s^2): uniform or centrifugal, plus g_extra.
-  Vec3 acceleration(const Vec3& x) const {
-    const Vec3 a = uniform + g_extra;
-    return rotating() ? a + centrifugal(x) : a;
-  }
+  Vec3 acceleration(const Vec3& x) const { return rotating() ? rotating_acceleration(x) : uniform + g_extra; }
+  // The same in a rotating scenario, without the test (for the integrator's loops).
+  Vec3 rotating_acceleration(const Vec3& x) const { return uniform + g_extra + centrifugal(x); }
   Vec3 coriolis_acceleration(const Vec3& v) const {
     return coriolis() ? Vec3{2.0 * sense * omega * v.y, -2.0 * sense * omega * v.x, 0.0} : Vec3{};
   }
