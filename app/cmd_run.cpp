@@ -33,13 +33,17 @@ class ProgressPrinter {
     if (p.phase != phase_) {
       phase_ = p.phase;
       phase_start_ = now;
+      phase_start_fraction_ = fraction;  // not 0 when a run resumes in the middle of a phase
       next_log_ = 0.0;
       if (tty_) std::fputc('\n', stderr);
     }
+    // The rest of the phase at the pace since it began here (the end of the flow phase is
+    // the time limit; the steady-state detector usually ends it sooner).
     const double elapsed = std::chrono::duration<double>(now - phase_start_).count();
-    const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0;
+    const double done = fraction - phase_start_fraction_;
+    const std::string eta = done > 0 ? fmt::format("{:6.0f} s", elapsed * (1 - fraction) / done) : "     ? s";
     const std::string line =
-        fmt::format("{:<12} t = {:8.4f} s of {:g} s  {:5.1f}%  {:9.3g} steps/s  ETA {:6.0f} s  u_surface = {:.4g} m/s  KE = {:.3g} J",
+        fmt::format("{:<12} t = {:8.4f} s of {:g} s  {:5.1f}%  {:9.3g} steps/s  ETA {}  u_surface = {:.4g} m/s  KE = {:.3g} J",
                     p.phase, p.time, p.phase_duration, 100 * fraction, p.steps_per_second, eta, p.surface_velocity,
                     p.kinetic_energy);
     if (tty_) {
@@ -57,6 +61,7 @@ class ProgressPrinter {
   bool tty_;
   std::string phase_;
   std::chrono::steady_clock::time_point phase_start_{};
+  double phase_start_fraction_ = 0.0;
   double next_log_ = 0.0;
 };
 
