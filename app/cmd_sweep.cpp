@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "centridem/io/case.hpp"
@@ -67,8 +68,13 @@ void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
     for (const auto& [k, v] : s.set) text += fmt::format(" {}={}", k, v);
     text += "\n";
   }
+  // Each case's lot in this run: kept, run now, or left for a later run (--only).
+  std::set<std::string> finished(plan.finished.begin(), plan.finished.end()), now;
+  for (const auto& t : plan.tasks)
+    if (t.kind == sweep::Task::Kind::case_run) now.insert(t.name);
   for (const auto& c : s.cases) {
-    text += fmt::format("  {:<36} {:<15}", c.name, c.origin);
+    const char* lot = finished.count(c.name) ? "finished" : now.count(c.name) ? "runs now" : "later";
+    text += fmt::format("  {:<36} {:<9} {:<15}", c.name, lot, c.origin);
     for (const auto& [k, v] : c.params) text += fmt::format(" {}={}", k, v);
     if (!c.start_from.empty()) text += fmt::format("  (starts from {}, velocities x {:.4g})", c.start_from, c.start_velocity_scale);
     text += "\n";
