@@ -23,7 +23,8 @@ namespace centridem::app {
 
 namespace {
 
-// A progress line: redrawn in place on a terminal, a line every 5% in a log.
+// A progress line: redrawn in place on a terminal; in a log, a line every 5% of the phase
+// and at least every minute (the flow phase's 5% of the time limit can take an hour).
 class ProgressPrinter {
  public:
   ProgressPrinter() : tty_(isatty(fileno(stderr)) != 0) {}
@@ -48,9 +49,10 @@ class ProgressPrinter {
                     p.kinetic_energy);
     if (tty_) {
       fmt::print(stderr, "\r{}", line);
-    } else if (fraction >= next_log_) {
+    } else if (fraction >= next_log_ || now - last_log_ >= log_every) {
       fmt::print(stderr, "{}\n", line);
       next_log_ = fraction + 0.05;
+      last_log_ = now;
     }
   }
   ~ProgressPrinter() {
@@ -63,6 +65,8 @@ class ProgressPrinter {
   std::chrono::steady_clock::time_point phase_start_{};
   double phase_start_fraction_ = 0.0;
   double next_log_ = 0.0;
+  std::chrono::steady_clock::time_point last_log_{};
+  static constexpr std::chrono::seconds log_every{60};
 };
 
 std::atomic<bool> stop_signal{false};
