@@ -161,7 +161,6 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
                    "surface_velocity_error)"}};
 }
 
-
 // Numeric columns of one of a case's CSV files (timeseries.csv, profiles.csv), by header name;
 // nothing if the file, a column or a number is missing or damaged.
 std::optional<std::map<std::string, std::vector<double>>> read_csv_columns(const fs::path& file,
