@@ -45,8 +45,16 @@ add_library(centridem_lib STATIC ${CENTRIDEM_SOURCES})
 add_dependencies(centridem_lib centridem_version)
 target_include_directories(centridem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 # Floating point without errno or trap semantics (values are unchanged): sqrt becomes one
-# instruction and guarded divisions become selects, so the contact loop vectorises.
-target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic -fno-math-errno -fno-trapping-math)
+# instruction and guarded divisions become selects, so the contact loop vectorises. No fused
+# multiply-adds, which round differently: the kernel's AVX-512 variant, whose instruction set
+# has them, then gives the same bits as the others (GCC contracts by default even in ISO mode).
+target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic -fno-math-errno -fno-trapping-math -ffp-contract=off)
+# The contact kernel's AVX-512 variant may use the hardware's gathers, which GCC's generic
+# tuning replaces by scalar loads (src/centridem/engine/pair_kernel_avx512.cpp says why).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/centridem/engine/pair_kernel_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather")
+endif()
 target_compile_definitions(centridem_lib PUBLIC CENTRIDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(CENTRIDEM_NATIVE)
   target_compile_options(centridem_lib PUBLIC -march=native)

@@ -5,11 +5,16 @@
 #include <omp.h>
 
 #include <array>
+#include <bit>
+#include <cstdint>
+#include <iostream>
+#include <memory>
 #include <random>
 #include <set>
 #include <utility>
 
 #include "centridem/engine/engine.hpp"
+#include "centridem/engine/pair_kernel.hpp"
 #include "helpers.hpp"
 
 using namespace centridem;
@@ -43,6 +48,8 @@ System random_packing(unsigned seed, bool periodic_y, int count) {
   s.dt = 2e-7;
   return s;
 }
+
+std::size_t list_size(const NeighborList& nl) { return nl.owners().size(); }
 
 std::set<std::pair<std::size_t, std::size_t>> brute_force_contacts(const System& s) {
   std::set<std::pair<std::size_t, std::size_t>> out;
@@ -122,6 +129,51 @@ TEST(ForceLoop, EqualsThePlainSumOfTheContactLawBitForBit) {
     const std::array<double, 6> got{p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]};
     for (int c = 0; c < 6; ++c) ASSERT_EQ(got[c], expected[i][c]) << "particle " << i << " component " << c;
   }
+}
+
+// The kernel is compiled once per instruction set and the CPU picks the variant; a case must
+// give the same bits on every CPU. Compares every variant this CPU runs with the baseline.
+TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
+  System s = random_packing(9, false, 1500);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uw(-2000.0, 2000.0);  // rad/s: |w| r ~ the velocities
+  for (std::size_t i = 0; i < s.particles.size(); ++i)
+    if (!s.particles.fixed[i]) s.particles.set_spin(i, {uw(rng), uw(rng), uw(rng)});
+  Engine engine(s, 0.2 * diameter);
+  const NeighborList& nl = engine.neighbors();
+  const Particles& p = s.particles;
+  std::vector<contact::Damping> damping;
+  for (std::size_t k = 0; k < nl.owners().size(); ++k)
+    damping.push_back(
+        contact::damping(contact::reduced_mass(p.inv_mass[nl.owners()[k]], p.inv_mass[nl.partners()[k]]), s.material));
+  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping.data()};
+  const std::vector<kernel::Isa> isas = kernel::supported_isas();
+  ASSERT_EQ(isas.front(), kernel::Isa::baseline);
+  std::cout << "instruction sets compared:";
+  for (kernel::Isa isa : isas) std::cout << ' ' << kernel::isa_name(isa);
+  std::cout << '\n';
+  auto expected = std::make_unique<kernel::ContactBatch>(), got = std::make_unique<kernel::ContactBatch>();
+  constexpr std::size_t capacity = kernel::ContactBatch::capacity;
+  std::size_t contacts = 0;
+  for (std::size_t first = 0; first < list_size(nl); first += capacity) {
+    const std::size_t size = std::min(capacity, list_size(nl) - first);
+    kernel::evaluate_batch(p, s.box, s.material, list, first, size, *expected, kernel::Isa::baseline);
+    contacts += expected->count;
+    for (kernel::Isa isa : isas) {
+      kernel::evaluate_batch(p, s.box, s.material, list, first, size, *got, isa);
+      ASSERT_EQ(got->count, expected->count) << kernel::isa_name(isa);
+      for (std::size_t c = 0; c < got->count; ++c) {
+        ASSERT_EQ(got->entry[c], expected->entry[c]) << kernel::isa_name(isa);
+        const double* columns_got[] = {got->fx, got->fy, got->fz, got->tix, got->tiy, got->tiz, got->tjx, got->tjy, got->tjz};
+        const double* columns_expected[] = {expected->fx,  expected->fy,  expected->fz,  expected->tix, expected->tiy,
+                                            expected->tiz, expected->tjx, expected->tjy, expected->tjz};
+        for (int k = 0; k < 9; ++k)
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(columns_got[k][c]), std::bit_cast<std::uint64_t>(columns_expected[k][c]))
+              << kernel::isa_name(isa) << ", batch from entry " << first << ", contact " << c << ", column " << k;
+      }
+    }
+  }
+  EXPECT_GT(contacts, 3 * capacity) << "the test must cover several full batches";
 }
 
 TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {

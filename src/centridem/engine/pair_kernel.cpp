@@ -1,121 +1,75 @@
 #include "centridem/engine/pair_kernel.hpp"
 
-#include <cmath>
-
-#include "centridem/core/vector_clones.hpp"
+#include "centridem/engine/pair_kernel_passes.hpp"
 
 namespace centridem::kernel {
 
 namespace {
 
-CENTRIDEM_VECTOR_CLONES
-void separations(const Particles& p, const Box& box, const PairList& list, std::size_t first, std::size_t size,
-                 ContactBatch& b) {
-  const Vec3 L = box.length(), half = box.image_half_lengths();
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict radius = p.radius.data();
-  const std::uint32_t* __restrict owners = list.owners + first;
-  const std::uint32_t* __restrict partners = list.partners + first;
-  const contact::Damping* __restrict damping = list.damping + first;
-  double* __restrict damping_n = b.damping_n;
-  double* __restrict damping_t = b.damping_t;
-  std::uint32_t* __restrict bi = b.i;
-  std::uint32_t* __restrict bj = b.j;
-  double* __restrict bx = b.dx;
-  double* __restrict by = b.dy;
-  double* __restrict bz = b.dz;
-  double* __restrict bd2 = b.dist2;
-  std::uint8_t* __restrict touching = b.touching;
-#pragma omp simd
-  for (std::size_t s = 0; s < size; ++s) {
-    const std::uint32_t i = owners[s], j = partners[s];
-    const double dx = Box::nearest_wrapped_image(x[j] - x[i], half.x, L.x);
-    const double dy = Box::nearest_wrapped_image(y[j] - y[i], half.y, L.y);
-    const double dz = Box::nearest_wrapped_image(z[j] - z[i], half.z, L.z);
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double reach = radius[i] + radius[j];
-    bi[s] = i;
-    bj[s] = j;
-    bx[s] = dx;
-    by[s] = dy;
-    bz[s] = dz;
-    bd2[s] = d2;
-    touching[s] = d2 < reach * reach;
-    damping_n[s] = damping[s].normal;
-    damping_t[s] = damping[s].tangential;
-  }
+// One variant per instruction set; the AVX-512 one is in pair_kernel_avx512.cpp. No variant
+// fuses multiply-adds (-ffp-contract=off), so all give the same bits.
+#if defined(__x86_64__)
+#define CENTRIDEM_KERNEL_AVX2 1
+__attribute__((target("avx2"))) void evaluate_avx2(const Particles& p, const Box& box, const contact::Material& mat,
+                                                   const PairList& list, std::size_t first, std::size_t size,
+                                                   ContactBatch& b) {
+  passes::evaluate(p, box, mat, list, first, size, b);
+}
+#endif
+void evaluate_baseline(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
+                       std::size_t first, std::size_t size, ContactBatch& b) {
+  passes::evaluate(p, box, mat, list, first, size, b);
 }
 
-CENTRIDEM_VECTOR_CLONES
-void contact_forces(const Particles& p, const contact::Material& mat, ContactBatch& b) {
-  const double* __restrict vx = p.vx.data();
-  const double* __restrict vy = p.vy.data();
-  const double* __restrict vz = p.vz.data();
-  const double* __restrict wx = p.wx.data();
-  const double* __restrict wy = p.wy.data();
-  const double* __restrict wz = p.wz.data();
-  const double* __restrict radius = p.radius.data();
-  // The batch's columns as unaliased pointers too: indexed loads from arrays inside a
-  // struct reached by reference are not turned into vector gathers.
-  const std::uint32_t* __restrict entry = b.entry;
-  const std::uint32_t* __restrict bi = b.i;
-  const std::uint32_t* __restrict bj = b.j;
-  const double* __restrict bx = b.dx;
-  const double* __restrict by = b.dy;
-  const double* __restrict bz = b.dz;
-  const double* __restrict bd2 = b.dist2;
-  const double* __restrict damping_n = b.damping_n;
-  const double* __restrict damping_t = b.damping_t;
-  double* __restrict fx = b.fx;
-  double* __restrict fy = b.fy;
-  double* __restrict fz = b.fz;
-  double* __restrict tix = b.tix;
-  double* __restrict tiy = b.tiy;
-  double* __restrict tiz = b.tiz;
-  double* __restrict tjx = b.tjx;
-  double* __restrict tjy = b.tjy;
-  double* __restrict tjz = b.tjz;
-  const std::size_t n = b.count;
-  // (A named struct local in this loop would be given a per-lane copy in memory by `omp
-  // simd`, which stops the vectorisation: the Damping is passed as a temporary.)
-#pragma omp simd
-  for (std::size_t c = 0; c < n; ++c) {
-    const std::uint32_t s = entry[c];
-    const std::uint32_t i = bi[s], j = bj[s];
-    const Vec3 d{bx[s], by[s], bz[s]};
-    const double d2 = bd2[s];
-    const contact::Normal normal = contact::unit_normal(d, d2);
-    const double ri = radius[i], rj = radius[j];
-    const contact::Force f = contact::pair_force(normal.n, (ri + rj) - normal.dist, ri, rj, {vx[i], vy[i], vz[i]},
-                                                 {vx[j], vy[j], vz[j]}, {wx[i], wy[i], wz[i]}, {wx[j], wy[j], wz[j]},
-                                                 contact::Damping{damping_n[s], damping_t[s]}, mat);
-    fx[c] = f.on_i.x;
-    fy[c] = f.on_i.y;
-    fz[c] = f.on_i.z;
-    tix[c] = f.torque_i.x;
-    tiy[c] = f.torque_i.y;
-    tiz[c] = f.torque_i.z;
-    tjx[c] = f.torque_j.x;
-    tjy[c] = f.torque_j.y;
-    tjz[c] = f.torque_j.z;
+bool cpu_runs(Isa isa) {
+  switch (isa) {
+    case Isa::baseline: return true;
+#if defined(CENTRIDEM_KERNEL_AVX2)
+    case Isa::avx2: return __builtin_cpu_supports("avx2");
+#endif
+#if defined(CENTRIDEM_KERNEL_AVX512)
+    case Isa::avx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
+#endif
+    default: return false;
   }
 }
 
 }  // namespace
 
-void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
-                    std::size_t first, std::size_t size, ContactBatch& b) {
-  separations(p, box, list, first, size, b);
-  // Every entry is written to the next free slot; only those in contact advance it.
-  std::size_t m = 0;
-  for (std::size_t s = 0; s < size; ++s) {
-    b.entry[m] = static_cast<std::uint32_t>(s);
-    m += b.touching[s];
+const char* isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::baseline: return "baseline";
+    case Isa::avx2: return "avx2";
+    case Isa::avx512: return "avx512";
   }
-  b.count = m;
-  contact_forces(p, mat, b);
+  return "?";
+}
+
+std::vector<Isa> supported_isas() {
+  std::vector<Isa> out;
+  for (Isa isa : {Isa::baseline, Isa::avx2, Isa::avx512})
+    if (cpu_runs(isa)) out.push_back(isa);
+  return out;
+}
+
+Isa best_isa() {
+  static const Isa best = supported_isas().back();
+  return best;
+}
+
+void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
+                    std::size_t first, std::size_t size, ContactBatch& b, Isa isa) {
+  switch (isa) {
+#if defined(CENTRIDEM_KERNEL_AVX512)
+    case Isa::avx512: return evaluate_avx512(p, box, mat, list, first, size, b);
+#endif
+#if defined(CENTRIDEM_KERNEL_AVX2)
+    case Isa::avx2: return evaluate_avx2(p, box, mat, list, first, size, b);
+#endif
+    default: return evaluate_baseline(p, box, mat, list, first, size, b);
+  }
 }
 
 }  // namespace centridem::kernel

@@ -7,6 +7,7 @@
 // the particles in list order, so the sums are those of a plain loop over the list.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "centridem/contact/contact_law.hpp"
 #include "centridem/core/box.hpp"
@@ -38,9 +39,16 @@ struct PairList {
   const contact::Damping* damping;
 };
 
+// The instruction sets the kernel is compiled for. The engine uses the best one the CPU runs;
+// every one gives the same bits (a test compares them).
+enum class Isa { baseline, avx2, avx512 };
+const char* isa_name(Isa);
+std::vector<Isa> supported_isas();  // by this build and CPU, best last
+Isa best_isa();
+
 // Fills the batch with the list entries [first, first + size) (size <= capacity), finds the
 // contacts among them and evaluates their forces.
 void evaluate_batch(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
-                    std::size_t size, ContactBatch&);
+                    std::size_t size, ContactBatch&, Isa = best_isa());
 
 }  // namespace centridem::kernel
