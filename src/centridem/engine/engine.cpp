@@ -2,6 +2,8 @@
 
 #include "centridem/engine/integrator.hpp"
 
+#include "centridem/core/vector_clones.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -77,6 +79,26 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
   if (gap >= p.radius[i] || p.fixed[i]) [[likely]]
     return;
   visit_touching_wall(sys, w, i, gap, visit);
+}
+
+// Whether plane wall w may touch a free particle of [begin, end): one vector loop (a minimum,
+// whose value does not depend on the order), so that the scalar test, which finds the rare
+// contacts, runs only on the few chunks of particles next to a wall.
+CENTRIDEM_VECTOR_CLONES
+bool any_near_wall(const Particles& p, const PlaneWall& w, std::size_t begin, std::size_t end) {
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict radius = p.radius.data();
+  const std::uint8_t* __restrict fixed = p.fixed.data();
+  const Vec3 o = w.point, n = w.normal;
+  double closest = 1.0;  // the least gap - radius (m); positive when nothing touches
+#pragma omp simd reduction(min : closest)
+  for (std::size_t i = begin; i < end; ++i) {
+    const double gap = (x[i] - o.x) * n.x + (y[i] - o.y) * n.y + (z[i] - o.z) * n.z;
+    closest = std::min(closest, fixed[i] ? 1.0 : gap - radius[i]);
+  }
+  return closest < 0.0;
 }
 
 }  // namespace
@@ -190,39 +212,50 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   }
 }
 
-// The threads' pair forces on [begin, end) summed in thread order, then the walls (each
-// particle's own, wall after wall), in one pass over the block.
+// The threads' pair forces on [begin, end) summed in thread order, the fixed particles' taken
+// out as the force on the base, then the walls, wall after wall. Each particle gets its terms
+// in that order, as in one loop over the particles, in passes that vectorise.
 void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   Particles& p = sys_.particles;
   ThreadForces& mine = buffers_[t];
-  double* __restrict sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
-  const double* __restrict first = buffers_[0].sums.data();
+  double* const sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
   // Thread b only adds to particles from its own block on (every partner j exceeds its i),
   // so the blocks of threads b > t have nothing for this one.
-  Vec3 on_fixed{}, on_base_wall{};
+  for (int c = 0; c < 6; ++c) {
+    double* __restrict out = sums[c];
+    const double* __restrict first = buffers_[0].sums.data() + c;
+    for (std::size_t i = begin; i < end; ++i) out[i] = first[6 * i];
+    for (int b = 1; b <= t; ++b) {
+      const double* __restrict more = buffers_[b].sums.data() + c;
+      for (std::size_t i = begin; i < end; ++i) out[i] += more[6 * i];
+    }
+  }
+  // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
+  // since fixed particles never move and their entries would only mislead.
+  Vec3 on_base{};
   for (std::size_t i = begin; i < end; ++i) {
-    double f[6];
-    for (int c = 0; c < 6; ++c) f[c] = first[6 * i + c];
-    for (int b = 1; b <= t; ++b)
-      for (int c = 0; c < 6; ++c) f[c] += buffers_[b].sums[6 * i + c];
-    if (p.fixed[i]) {
-      // The force on the base is the pair forces on its fixed particles; theirs are then
-      // zeroed, since fixed particles never move and their entries would only mislead.
-      on_fixed += Vec3{f[0], f[1], f[2]};
-      for (double& x : f) x = 0.0;
-    } else {
-      for (const PlaneWall& w : sys_.walls) {
+    if (!p.fixed[i]) continue;
+    on_base += Vec3{sums[0][i], sums[1][i], sums[2][i]};
+    for (double* f : sums) f[i] = 0.0;
+  }
+  constexpr std::size_t chunk = 256;
+  for (const PlaneWall& w : sys_.walls) {
+    Vec3 on_wall{};
+    for (std::size_t first = begin; first < end; first += chunk) {
+      const std::size_t last = std::min(end, first + chunk);
+      if (!any_near_wall(p, w, first, last)) continue;
+      for (std::size_t i = first; i < last; ++i) {
         visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
-          f[0] += wf.on_i.x; f[1] += wf.on_i.y; f[2] += wf.on_i.z;
-          f[3] += wf.torque_i.x; f[4] += wf.torque_i.y; f[5] += wf.torque_i.z;
-          if (w.is_base) on_base_wall -= wf.on_i;
+          p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
+          p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
+          on_wall -= wf.on_i;
           ++mine.contacts;
         });
       }
     }
-    for (int c = 0; c < 6; ++c) sums[c][i] = f[c];
+    if (w.is_base) on_base += on_wall;
   }
-  mine.base += on_fixed + on_base_wall;
+  mine.base += on_base;
 }
 
 Vec3 Engine::base_force() const {
@@ -246,11 +279,11 @@ void Engine::ThreadForces::add_batch() {
   double* __restrict f = sums.data();
   std::size_t k = 0;
   while (k < c.count) {
-    const std::uint32_t i = c.i[c.entry[k]];
+    const std::uint32_t i = c.contact_i[k];
     double* __restrict fi = f + 6 * static_cast<std::size_t>(i);
     double on_i[6] = {fi[0], fi[1], fi[2], fi[3], fi[4], fi[5]};
-    for (; k < c.count && c.i[c.entry[k]] == i; ++k) {
-      double* __restrict fj = f + 6 * static_cast<std::size_t>(c.j[c.entry[k]]);
+    for (; k < c.count && c.contact_i[k] == i; ++k) {
+      double* __restrict fj = f + 6 * static_cast<std::size_t>(c.contact_j[k]);
       const Vec3 force{c.fx[k], c.fy[k], c.fz[k]};
       on_i[0] += force.x; on_i[1] += force.y; on_i[2] += force.z;
       on_i[3] += c.tix[k]; on_i[4] += c.tiy[k]; on_i[5] += c.tiz[k];

@@ -23,9 +23,10 @@ struct ContactBatch {
   alignas(64) double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
   alignas(64) double damping_n[capacity], damping_t[capacity];  // the pair's contact::Damping
   alignas(64) std::uint8_t touching[capacity];
-  // Per contact: its entry, the force on i (on j the opposite, N), torques on i and j (N m).
+  // Per contact: its entry and pair, the force on i (on j the opposite, N), torques on i and
+  // j (N m).
   std::size_t count = 0;
-  alignas(64) std::uint32_t entry[capacity];
+  alignas(64) std::uint32_t entry[capacity], contact_i[capacity], contact_j[capacity];
   alignas(64) double fx[capacity], fy[capacity], fz[capacity];
   alignas(64) double tix[capacity], tiy[capacity], tiz[capacity];
   alignas(64) double tjx[capacity], tjy[capacity], tjz[capacity];

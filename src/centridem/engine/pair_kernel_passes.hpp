@@ -77,6 +77,8 @@ namespace centridem::kernel::passes {
   const double* __restrict bd2 = b.dist2;
   const double* __restrict damping_n = b.damping_n;
   const double* __restrict damping_t = b.damping_t;
+  std::uint32_t* __restrict contact_i = b.contact_i;
+  std::uint32_t* __restrict contact_j = b.contact_j;
   double* __restrict fx = b.fx;
   double* __restrict fy = b.fy;
   double* __restrict fz = b.fz;
@@ -100,6 +102,8 @@ namespace centridem::kernel::passes {
     const contact::Force f = contact::pair_force(normal.n, (ri + rj) - normal.dist, ri, rj, {vx[i], vy[i], vz[i]},
                                                  {vx[j], vy[j], vz[j]}, {wx[i], wy[i], wz[i]}, {wx[j], wy[j], wz[j]},
                                                  contact::Damping{damping_n[s], damping_t[s]}, mat);
+    contact_i[c] = i;
+    contact_j[c] = j;
     fx[c] = f.on_i.x;
     fy[c] = f.on_i.y;
     fz[c] = f.on_i.z;
