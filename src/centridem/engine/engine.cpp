@@ -270,27 +270,20 @@ std::size_t Engine::contact_count() const {
   return total;
 }
 
-// The batch's contact forces, added in list order. The list is sorted by i and every j
-// exceeds its i, so all the additions to particle i as a j come before its own run of
-// entries: summing that run in registers adds the same numbers in the same order as
-// adding to memory entry by entry, without waiting on the store of the previous entry.
+// The batch's contact forces, added in list order: every particle gets its terms in the
+// order of a plain loop over the list. (Summing each particle's run of entries as i in
+// registers gives the same bits but was slower: the run's length is a branch that
+// mispredicts.)
 void Engine::ThreadForces::add_batch() {
   const kernel::ContactBatch& c = *batch;
-  double* __restrict f = sums.data();
-  std::size_t k = 0;
-  while (k < c.count) {
-    const std::uint32_t i = c.contact_i[k];
-    double* __restrict fi = f + 6 * static_cast<std::size_t>(i);
-    double on_i[6] = {fi[0], fi[1], fi[2], fi[3], fi[4], fi[5]};
-    for (; k < c.count && c.contact_i[k] == i; ++k) {
-      double* __restrict fj = f + 6 * static_cast<std::size_t>(c.contact_j[k]);
-      const Vec3 force{c.fx[k], c.fy[k], c.fz[k]};
-      on_i[0] += force.x; on_i[1] += force.y; on_i[2] += force.z;
-      on_i[3] += c.tix[k]; on_i[4] += c.tiy[k]; on_i[5] += c.tiz[k];
-      fj[0] -= force.x; fj[1] -= force.y; fj[2] -= force.z;
-      fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
-    }
-    for (int d = 0; d < 6; ++d) fi[d] = on_i[d];
+  double* f = sums.data();
+  for (std::size_t k = 0; k < c.count; ++k) {
+    double* fi = f + 6 * static_cast<std::size_t>(c.contact_i[k]);
+    double* fj = f + 6 * static_cast<std::size_t>(c.contact_j[k]);
+    fi[0] += c.fx[k]; fi[1] += c.fy[k]; fi[2] += c.fz[k];
+    fi[3] += c.tix[k]; fi[4] += c.tiy[k]; fi[5] += c.tiz[k];
+    fj[0] -= c.fx[k]; fj[1] -= c.fy[k]; fj[2] -= c.fz[k];
+    fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
   }
   contacts += c.count;
 }
