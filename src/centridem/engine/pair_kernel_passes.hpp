@@ -58,6 +58,10 @@ namespace centridem::kernel::passes {
   }
 }
 
+// The contact law over the batch's contacts. Compacted: the contacts' columns are the first
+// b.count entries of the batch (pair_kernel_avx512.cpp moves them there); otherwise they are
+// read through b.entry.
+template <bool Compacted>
 [[gnu::always_inline]] inline void contact_forces(const Particles& p, const contact::Material& mat, ContactBatch& b) {
   const double* __restrict vx = p.vx.data();
   const double* __restrict vy = p.vy.data();
@@ -93,7 +97,7 @@ namespace centridem::kernel::passes {
   // simd`, which stops the vectorisation: the Damping is passed as a temporary.)
 #pragma omp simd
   for (std::size_t c = 0; c < n; ++c) {
-    const std::uint32_t s = entry[c];
+    const std::size_t s = Compacted ? c : entry[c];
     const std::uint32_t i = bi[s], j = bj[s];
     const Vec3 d{bx[s], by[s], bz[s]};
     const double d2 = bd2[s];
@@ -126,7 +130,7 @@ namespace centridem::kernel::passes {
     m += b.touching[s];
   }
   b.count = m;
-  contact_forces(p, mat, b);
+  contact_forces<false>(p, mat, b);
 }
 
 }  // namespace centridem::kernel::passes
