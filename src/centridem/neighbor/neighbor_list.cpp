@@ -124,21 +124,40 @@ NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
   for (std::size_t c = 0; c < n_cells; ++c) start[c + 1] += start[c];
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
   for (std::size_t i = 0; i < n; ++i) members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  x.resize(n);
+  y.resize(n);
+  z.resize(n);
+  radius.resize(n);
+  fixed.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t i = members[k];
+    x[k] = p.x[i];
+    y[k] = p.y[i];
+    z[k] = p.z[i];
+    radius[k] = p.radius[i];
+    fixed[k] = p.fixed[i];
+  }
 }
 
 void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t i,
                                  std::vector<std::uint32_t>& out) const {
   const std::size_t first = out.size();
-  auto consider = [&](std::uint32_t j) {
-    if (j <= i || (p.fixed[i] && p.fixed[j])) return;
-    const Vec3 d = box.minimum_image(p.position(j) - p.position(i));
-    const double reach = p.radius[i] + p.radius[j] + skin_;
-    if (norm2(d) < reach * reach) out.push_back(j);
-  };
+  const Vec3 L = box.length(), half = box.image_half_lengths();
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i], reach_i = p.radius[i] + skin_;
+  const bool fixed_i = p.fixed[i] != 0;
   if (!grid_) {
-    for (std::size_t j = i + 1; j < p.size(); ++j) consider(static_cast<std::uint32_t>(j));
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (fixed_i && p.fixed[j]) continue;
+      const double dx = Box::nearest_wrapped_image(p.x[j] - xi, half.x, L.x);
+      const double dy = Box::nearest_wrapped_image(p.y[j] - yi, half.y, L.y);
+      const double dz = Box::nearest_wrapped_image(p.z[j] - zi, half.z, L.z);
+      const double reach = reach_i + p.radius[j];
+      if (dx * dx + dy * dy + dz * dz < reach * reach) out.push_back(static_cast<std::uint32_t>(j));
+    }
     return;
   }
+  // The grid's copies of the particles, in cell order: each cell's candidates are read in
+  // order, without going through their indices.
   const Grid& grid = *grid_;
   const auto& cells = grid.cells;
   const std::uint32_t c = grid.cell_of[i];
@@ -157,7 +176,18 @@ void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t
         }
         if (!inside) continue;
         const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
-        for (std::uint32_t k = grid.start[nb]; k < grid.start[nb + 1]; ++k) consider(grid.members[k]);
+        // A cell lists its members in increasing index order: its partners j > i are its last
+        // members, visited from the end.
+        for (std::uint32_t k = grid.start[nb + 1]; k-- > grid.start[nb];) {
+          const std::uint32_t j = grid.members[k];
+          if (j <= i) break;
+          if (fixed_i && grid.fixed[k]) continue;
+          const double ex = Box::nearest_wrapped_image(grid.x[k] - xi, half.x, L.x);
+          const double ey = Box::nearest_wrapped_image(grid.y[k] - yi, half.y, L.y);
+          const double ez = Box::nearest_wrapped_image(grid.z[k] - zi, half.z, L.z);
+          const double reach = reach_i + grid.radius[k];
+          if (ex * ex + ey * ey + ez * ez < reach * reach) out.push_back(j);
+        }
       }
   // Sorted partners make the force summation order independent of the cell layout.
   std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());

@@ -42,6 +42,9 @@ class NeighborList {
     Grid(const Particles&, const Box&, double cutoff);
     std::array<int, 3> cells{};
     std::vector<std::uint32_t> cell_of, start, members;
+    // The members' positions, radii and fixed flags, in the members' order.
+    std::vector<double> x, y, z, radius;
+    std::vector<std::uint8_t> fixed;
   };
   double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
   // Appends the partners j > i of particle i, in increasing order, to `out`: from the grid
