@@ -132,7 +132,8 @@ TEST(ForceLoop, EqualsThePlainSumOfTheContactLawBitForBit) {
 }
 
 // The kernel is compiled once per instruction set and the CPU picks the variant; a case must
-// give the same bits on every CPU. Compares every variant this CPU runs with the baseline.
+// give the same bits on every CPU. Compares every variant this CPU runs with the baseline:
+// the contacts' forces of every batch, and their sums per particle (add_forces).
 TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
   System s = random_packing(9, false, 1500);
   std::mt19937_64 rng(3);
@@ -155,12 +156,16 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
   auto expected = std::make_unique<kernel::ContactBatch>(), got = std::make_unique<kernel::ContactBatch>();
   constexpr std::size_t capacity = kernel::ContactBatch::capacity;
   std::size_t contacts = 0;
+  // Each variant's add_forces over all batches, into its own buffer (6 per particle).
+  std::vector<std::vector<double>> sums(isas.size(), std::vector<double>(6 * p.size(), 0.0));
   for (std::size_t first = 0; first < list_size(nl); first += capacity) {
     const std::size_t size = std::min(capacity, list_size(nl) - first);
     kernel::evaluate_batch(p, s.box, s.material, list, first, size, *expected, kernel::Isa::baseline);
     contacts += expected->count;
-    for (kernel::Isa isa : isas) {
+    for (std::size_t v = 0; v < isas.size(); ++v) {
+      const kernel::Isa isa = isas[v];
       kernel::evaluate_batch(p, s.box, s.material, list, first, size, *got, isa);
+      kernel::add_forces(*got, sums[v].data(), isa);
       ASSERT_EQ(got->count, expected->count) << kernel::isa_name(isa);
       for (std::size_t c = 0; c < got->count; ++c) {
         ASSERT_EQ(got->entry[c], expected->entry[c]) << kernel::isa_name(isa);
@@ -173,6 +178,10 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
       }
     }
   }
+  for (std::size_t v = 1; v < isas.size(); ++v)
+    for (std::size_t k = 0; k < sums[0].size(); ++k)
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(sums[v][k]), std::bit_cast<std::uint64_t>(sums[0][k]))
+          << kernel::isa_name(isas[v]) << " add_forces, particle " << k / 6 << ", component " << k % 6;
   EXPECT_GT(contacts, 3 * capacity) << "the test must cover several full batches";
 }
 

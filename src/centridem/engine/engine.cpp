@@ -270,22 +270,9 @@ std::size_t Engine::contact_count() const {
   return total;
 }
 
-// The batch's contact forces, added in list order: every particle gets its terms in the
-// order of a plain loop over the list. (Summing each particle's run of entries as i in
-// registers gives the same bits but was slower: the run's length is a branch that
-// mispredicts.)
 void Engine::ThreadForces::add_batch() {
-  const kernel::ContactBatch& c = *batch;
-  double* f = sums.data();
-  for (std::size_t k = 0; k < c.count; ++k) {
-    double* fi = f + 6 * static_cast<std::size_t>(c.contact_i[k]);
-    double* fj = f + 6 * static_cast<std::size_t>(c.contact_j[k]);
-    fi[0] += c.fx[k]; fi[1] += c.fy[k]; fi[2] += c.fz[k];
-    fi[3] += c.tix[k]; fi[4] += c.tiy[k]; fi[5] += c.tiz[k];
-    fj[0] -= c.fx[k]; fj[1] -= c.fy[k]; fj[2] -= c.fz[k];
-    fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
-  }
-  contacts += c.count;
+  kernel::add_forces(*batch, sums.data());
+  contacts += batch->count;
 }
 
 void Engine::ThreadForces::reset(std::size_t n, std::size_t begin) {

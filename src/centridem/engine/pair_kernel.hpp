@@ -3,7 +3,7 @@
 // a batch of entries at a time: (1) the separations of all entries are computed, (2) the
 // entries in contact picked out, (3) the contact law (contact::pair_force, its only
 // definition) run over those in a loop without branches. Passes (1) and (3) are plain loops
-// over arrays that the compiler turns into vector code. The engine then adds the forces to
+// over arrays that the compiler turns into vector code. add_forces then adds the forces to
 // the particles in list order, so the sums are those of a plain loop over the list.
 #include <cstddef>
 #include <cstdint>
@@ -51,5 +51,10 @@ Isa best_isa();
 // contacts among them and evaluates their forces.
 void evaluate_batch(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                     std::size_t size, ContactBatch&, Isa = best_isa());
+
+// Adds the batch's contact forces and torques to sums (fx, fy, fz, tx, ty, tz per particle),
+// contact after contact, first to i and then to j: the additions of a plain loop over the
+// list, in its order.
+void add_forces(const ContactBatch&, double* sums, Isa = best_isa());
 
 }  // namespace centridem::kernel

@@ -14,6 +14,7 @@
 namespace centridem::kernel {
 void evaluate_avx512(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                      std::size_t size, ContactBatch&);
+void add_forces_avx512(const ContactBatch&, double* sums);
 }
 #endif
 
@@ -131,6 +132,18 @@ template <bool Compacted>
   }
   b.count = m;
   contact_forces<false>(p, mat, b);
+}
+
+// The contacts [first, b.count) of the batch added to sums (6 per particle), in order.
+inline void add_forces(const ContactBatch& c, std::size_t first, double* f) {
+  for (std::size_t k = first; k < c.count; ++k) {
+    double* fi = f + 6 * static_cast<std::size_t>(c.contact_i[k]);
+    double* fj = f + 6 * static_cast<std::size_t>(c.contact_j[k]);
+    fi[0] += c.fx[k]; fi[1] += c.fy[k]; fi[2] += c.fz[k];
+    fi[3] += c.tix[k]; fi[4] += c.tiy[k]; fi[5] += c.tiz[k];
+    fj[0] -= c.fx[k]; fj[1] -= c.fy[k]; fj[2] -= c.fz[k];
+    fj[3] += c.tjx[k]; fj[4] += c.tjy[k]; fj[5] += c.tjz[k];
+  }
 }
 
 }  // namespace centridem::kernel::passes
