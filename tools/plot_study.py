@@ -22,6 +22,7 @@ from sweep_results import number, read_results  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import FormatStrFormatter  # noqa: E402
 
 SCENARIOS = ["Ng", "centrifugal", "centrifugal+coriolis"]
 ROTATING = SCENARIOS[1:]
@@ -365,11 +366,21 @@ def fig08(rows, expo, out):
             ns = [min(r["N"] for r in sel), max(r["N"] for r in sel)]
             ax.plot(ns, [f["prefactor"] * n ** f["exponent"] for n in ns], "-", color=colours[scen],
                     label=f"{scen} fit {fit_label(f)}")
+    # The study's two statements about its Ng-like cases: I of about 0.08 at N = 1, growing as
+    # N^(1/6). Drawn for comparison only; nothing is fitted to it.
+    ns = [1.0, 50.0]
+    ax.plot(ns, [0.08 * n ** (1 / 6) for n in ns], "--", color="grey", label="the study: about 0.08 N^(1/6)")
     n_axis(ax, rows)
     ax.set_yscale("log")
+    # Less than a decade of I: plain ticks at round values inside the range.
+    lo, hi = ax.get_ylim()
+    ax.set_yticks([t for t in (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.10, 0.12, 0.14, 0.16, 0.18, 0.20, 0.25, 0.30)
+                   if lo <= t <= hi])
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%.2f"))
+    ax.yaxis.set_minor_formatter(FormatStrFormatter(""))
     ax.set_ylabel("I_fit")
     ax.legend(fontsize=7)
-    ax.set_title("the study: I ~ N^(1/6)", fontsize=9)
+    ax.set_title("the study: I ~ N^(1/6), I about 0.08 at N = 1", fontsize=9)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
