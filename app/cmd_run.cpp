@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "command.hpp"
+#include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/io/outputs.hpp"
 #include "centridem/io/vtu.hpp"
@@ -96,8 +97,9 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     }
     io::write_case_file(out / "case.toml", c);
   }
-  fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g})\n", version, case_file.string(),
-             c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N);
+  fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g}; contact kernel {})\n", version,
+             case_file.string(), c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N,
+             kernel::isa_name(kernel::best_isa()));
   std::fflush(stdout);
   study::RunOptions opt;
   ProgressPrinter printer;

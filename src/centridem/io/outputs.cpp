@@ -113,6 +113,7 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["particle_steps_per_second"] = r.particle_steps_per_second;
   j["loop_time"] = r.loop_time;
   j["loop_particle_steps_per_second"] = r.loop_particle_steps_per_second;
+  j["kernel_isa"] = r.kernel_isa;
   j["fits"] = nlohmann::json::array({fit_json(r.bagnold_fit)});
   for (const auto& f : r.coriolis_fits) j["fits"].push_back(fit_json(f));
   j["units"] = {{"surface_velocity", "m/s"}, {"surface_velocity_fit", "m/s"}, {"mean_velocity", "m/s"},

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/binary.hpp"
 #include "centridem/measure/trend.hpp"
 #include "centridem/scenario/chute.hpp"
@@ -582,6 +583,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double particle_steps = static_cast<double>(s.step - first_step) * static_cast<double>(r.flowing_particles);
   r.particle_steps_per_second = particle_steps / r.wall_time;
   r.loop_particle_steps_per_second = r.loop_time > 0 ? particle_steps / r.loop_time : 0.0;
+  r.kernel_isa = kernel::isa_name(kernel::best_isa());
   return r;
 }
 

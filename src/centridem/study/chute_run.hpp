@@ -81,6 +81,7 @@ struct ChuteResult {
   // The same figure counting only the time inside the engine's step loop (flow and
   // measurement): what a side-by-side with another code's loop time compares.
   double loop_time = 0, loop_particle_steps_per_second = 0;
+  std::string kernel_isa;  // the contact kernel's variant that ran (kernel::isa_name)
   double dt = 0;
   std::vector<TimeseriesRow> timeseries;
 };
