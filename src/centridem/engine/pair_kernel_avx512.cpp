@@ -1,9 +1,10 @@
-// The kernel's AVX-512 variant (GCC only): 8 pairs per instruction. Two things make it faster
-// than the AVX2 one (docs/performance.md):
+// The kernel's AVX-512 variant (GCC only): 8 pairs per instruction. Three things make it
+// faster than the AVX2 one (docs/performance.md):
 // - CMakeLists.txt lets GCC use the hardware's gathers in this file (its generic tuning
 //   emulates them with scalar loads);
 // - the contacts are compacted with the compress instructions, a few per 8 entries, so that
-//   the contact law reads its inputs in order instead of gathering them through b.entry.
+//   the contact law reads its inputs in order instead of gathering them through b.entry;
+// - the forces are added to the particles as records, after an 8 x 8 transpose.
 // The target names only instruction sets, so that the contact law's inline functions are
 // inlined into it.
 #include "centridem/engine/pair_kernel_passes.hpp"
