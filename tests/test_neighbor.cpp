@@ -25,10 +25,10 @@ namespace {
 
 // A random dense arrangement (overlaps allowed) in a box periodic in x and z with walls in
 // y, or periodic in all three directions; particles sit on every face and corner.
-System random_packing(unsigned seed, bool periodic_y, int count) {
+System random_packing(unsigned seed, bool periodic_y, int count, Vec3 size_d = {8, 6, 5}) {
   System s = centridem::testing::open_system();
   s.box.lo = {0, 0, 0};
-  s.box.hi = {8 * diameter, 6 * diameter, 5 * diameter};
+  s.box.hi = diameter * size_d;
   s.box.periodic = {true, periodic_y, true};
   if (!periodic_y) {
     s.walls.push_back({{0, 0, 0}, {0, 1, 0}, true});
@@ -66,12 +66,13 @@ std::set<std::pair<std::size_t, std::size_t>> brute_force_contacts(const System&
 std::set<std::pair<std::size_t, std::size_t>> engine_contacts(const Engine& e) {
   std::set<std::pair<std::size_t, std::size_t>> out;
   for (const auto& c : e.contacts())
-    if (c.j < ContactSample::wall) out.insert({c.i, c.j});
+    if (c.j < ContactSample::wall) out.insert({std::min(c.i, c.j), std::max(c.i, c.j)});
   return out;
 }
 
 // Forces and torques (fx, fy, fz, tx, ty, tz per particle) from contact::pair_force over all
-// pairs i < j in order, the plain way, then the walls; fixed particles get none.
+// pairs in order (each owner i, then its partners j in increasing order), the plain way, then
+// the walls; fixed particles get none.
 std::vector<std::array<double, 6>> plain_forces(const System& s) {
   const Particles& p = s.particles;
   std::vector<std::array<double, 6>> f(p.size(), std::array<double, 6>{});
@@ -80,8 +81,8 @@ std::vector<std::array<double, 6>> plain_forces(const System& s) {
     f[i][3] += torque.x; f[i][4] += torque.y; f[i][5] += torque.z;
   };
   for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j) {
-      if (p.fixed[i] && p.fixed[j]) continue;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      if (!NeighborList::owns(i, j, p.size()) || (p.fixed[i] && p.fixed[j])) continue;
       const Vec3 d = s.box.minimum_image(p.position(j) - p.position(i));
       const double reach = p.radius[i] + p.radius[j];
       if (norm2(d) >= reach * reach) continue;
@@ -183,6 +184,54 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
       ASSERT_EQ(std::bit_cast<std::uint64_t>(sums[v][k]), std::bit_cast<std::uint64_t>(sums[0][k]))
           << kernel::isa_name(isas[v]) << " add_forces, particle " << k / 6 << ", component " << k % 6;
   EXPECT_GT(contacts, 3 * capacity) << "the test must cover several full batches";
+}
+
+// Two threads on a sample big enough to share (the team starts at 512 particles). Each
+// thread's buffer covers the partners found at the last list build, and the builds happen at
+// steps that depend on the run's history (a resumed run builds at once): neither may show in
+// the bits. And the two threads' sums must be the one thread's forces, up to rounding.
+TEST(ForceLoop, TwoThreadsGiveTheSameBitsWhenTheListIsBuiltAtOtherSteps) {
+  const System start = random_packing(4, false, 1500, {14, 8, 8});
+  const double skin = 0.2 * diameter;
+  omp_set_num_threads(2);
+  auto run = [&](long long first, long long second) {
+    System s = start;
+    {
+      Engine engine(s, skin);
+      engine.run(first);
+    }
+    const Particles before = s.particles;
+    Engine resumed(s, skin);  // builds its list now
+    // As a checkpoint does: the forces of the last step, not those of the kicked velocities.
+    s.particles = before;
+    resumed.run(second);
+    EXPECT_GT(resumed.contact_count(), s.particles.size() / 2) << "the sample must be dense";
+    return s;
+  };
+  const System straight = run(1200, 0), split = run(577, 623);
+  const Particles &p = straight.particles, &q = split.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    ASSERT_EQ(p.position(i), q.position(i)) << "particle " << i;
+    ASSERT_EQ(p.velocity(i), q.velocity(i)) << "particle " << i;
+    ASSERT_EQ(p.spin(i), q.spin(i)) << "particle " << i;
+  }
+
+  System one = straight, two = straight;
+  omp_set_num_threads(1);
+  Engine{one, skin};
+  omp_set_num_threads(2);
+  Engine{two, skin};
+  double worst = 0, scale = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Particles &a = one.particles, &b = two.particles;
+    worst = std::max({worst, std::abs(a.fx[i] - b.fx[i]), std::abs(a.fy[i] - b.fy[i]), std::abs(a.fz[i] - b.fz[i]),
+                      std::abs(a.tx[i] - b.tx[i]) / diameter, std::abs(a.ty[i] - b.ty[i]) / diameter,
+                      std::abs(a.tz[i] - b.tz[i]) / diameter});
+    scale = std::max({scale, std::abs(a.fx[i]), std::abs(a.fy[i]), std::abs(a.fz[i])});
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LT(worst, 1e-12 * scale);
+  omp_set_num_threads(omp_get_num_procs());
 }
 
 TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {

@@ -41,7 +41,7 @@ void in_team(int threads, Body&& body) {
   body(omp_get_thread_num(), omp_get_num_threads());
 }
 
-// Pairs (i, j > i) of particle i that are in contact: visit(j, branch, force).
+// The pairs (i, j) that particle i owns and that are in contact: visit(j, branch, force).
 template <class Visit>
 void visit_pairs_of(const System& sys, const NeighborList& neighbors, std::size_t i, Visit&& visit) {
   const Particles& p = sys.particles;
@@ -123,13 +123,22 @@ void Engine::rebuild_neighbors(int t, int T) {
   const Particles& p = sys_.particles;
   neighbors_.build(p, sys_.box, t, T);
 #pragma omp single
-  pair_damping_.resize(neighbors_.owners().size());
+  {
+    pair_damping_.resize(neighbors_.owners().size());
+    list_team_ = T;
+  }
   const auto& owners = neighbors_.owners();
   const auto& partners = neighbors_.partners();
   const auto& offsets = neighbors_.offsets();
   const Block b = block_of(p.size(), t, T);
-  for (std::size_t k = offsets[b.begin]; k < offsets[b.end]; ++k)
+  ThreadForces& mine = buffers_[t];
+  mine.first = b.begin;
+  mine.span = b.end - b.begin;
+  for (std::size_t k = offsets[b.begin]; k < offsets[b.end]; ++k) {
     pair_damping_[k] = contact::damping(contact::reduced_mass(p.inv_mass[owners[k]], p.inv_mass[partners[k]]), sys_.material);
+    const std::size_t j = partners[k];
+    mine.span = std::max(mine.span, (j >= b.begin ? j - b.begin : j + p.size() - b.begin) + 1);
+  }
 }
 
 void Engine::refresh() {
@@ -184,7 +193,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     // when the list was last built) keeps a resumed run on the same bits.
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
-    rebuild_now_ = reorder_now || std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; });
+    rebuild_now_ = reorder_now || list_team_ != T || std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; });
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;
@@ -204,7 +213,7 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
   const kernel::PairList list{neighbors_.owners().data(), neighbors_.partners().data(), pair_damping_.data()};
   ThreadForces& b = buffers_[t];
-  b.reset(p.size(), begin);
+  b.reset(p.size());
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
   for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
     kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, offsets[end] - k), *b.batch);
@@ -212,22 +221,28 @@ void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
   }
 }
 
-// The threads' pair forces on [begin, end) summed in thread order, the fixed particles' taken
-// out as the force on the base, then the walls, wall after wall. Each particle gets its terms
-// in that order, as in one loop over the particles, in passes that vectorise.
+// The threads' pair forces on [begin, end) summed, this thread's first and then the others'
+// in thread order, the fixed particles' taken out as the force on the base, then the walls,
+// wall after wall. Each particle gets its terms in that order, as in one loop over the
+// particles, in passes that vectorise.
 void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   Particles& p = sys_.particles;
+  const std::size_t n = p.size();
   ThreadForces& mine = buffers_[t];
   double* const sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
-  // Thread b only adds to particles from its own block on (every partner j exceeds its i),
-  // so the blocks of threads b > t have nothing for this one.
   for (int c = 0; c < 6; ++c) {
     double* __restrict out = sums[c];
-    const double* __restrict first = buffers_[0].sums.data() + c;
-    for (std::size_t i = begin; i < end; ++i) out[i] = first[6 * i];
-    for (int b = 1; b <= t; ++b) {
+    // 0.0 + f, not f: a buffer that adds exact zeros then changes no bit, not even a zero's
+    // sign, so which buffers are read (their spans follow the list, whose builds depend on the
+    // run's history) does not show in the result.
+    const double* __restrict own = mine.sums.data() + c;
+    for (std::size_t i = begin; i < end; ++i) out[i] = 0.0 + own[6 * i];
+    for (int b = 0; b < team_; ++b) {
+      if (b == t) continue;
       const double* __restrict more = buffers_[b].sums.data() + c;
-      for (std::size_t i = begin; i < end; ++i) out[i] += more[6 * i];
+      buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) out[i] += more[6 * i];
+      });
     }
   }
   // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
@@ -275,9 +290,11 @@ void Engine::ThreadForces::add_batch() {
   contacts += batch->count;
 }
 
-void Engine::ThreadForces::reset(std::size_t n, std::size_t begin) {
+void Engine::ThreadForces::reset(std::size_t n) {
   sums.resize(6 * n);
-  std::fill(sums.begin() + static_cast<std::ptrdiff_t>(6 * begin), sums.end(), 0.0);
+  for_each_part(n, 0, n, [&](std::size_t lo, std::size_t hi) {
+    std::fill(sums.begin() + static_cast<std::ptrdiff_t>(6 * lo), sums.begin() + static_cast<std::ptrdiff_t>(6 * hi), 0.0);
+  });
   base = {};
   contacts = 0;
 }

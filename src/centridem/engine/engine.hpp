@@ -1,6 +1,7 @@
 #pragma once
 // The one loop that owns the time step (PHYSICS.md section 3): half kick, half Coriolis
 // rotation, drift and periodic wrap, half rotation, forces at the new positions, half kick.
+#include <algorithm>
 #include <cstddef>
 #include <limits>
 #include <memory>
@@ -63,11 +64,21 @@ class Engine {
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
   struct ThreadForces {
     std::vector<double> sums;
+    // The particles this thread's pairs add to, [first, first + span) on the ring of n
+    // particles: its block and the partners beyond its end. Set at each list build.
+    std::size_t first = 0, span = 0;
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
-    void reset(std::size_t n, std::size_t begin);  // zeroes the sums from particle `begin` on
+    void reset(std::size_t n);  // zeroes the sums of the span
     void add_batch();
+    // Calls part(lo, hi) for each of the (at most two) ranges where the span meets [begin, end).
+    template <class Part>
+    void for_each_part(std::size_t n, std::size_t begin, std::size_t end, Part&& part) const {
+      const std::size_t last = first + span;  // may pass n: the span then wraps to 0
+      if (std::max(first, begin) < std::min({last, n, end})) part(std::max(first, begin), std::min({last, n, end}));
+      if (last > n && begin < std::min(last - n, end)) part(begin, std::min(last - n, end));
+    }
   };
 
   System& sys_;
@@ -76,6 +87,7 @@ class Engine {
   std::vector<ThreadForces> buffers_;
   std::vector<char> moved_;  // per thread: a particle of its block moved beyond half the skin
   int team_ = 1;             // threads of the last force computation
+  int list_team_ = 0;        // threads that built the list (and set the buffers' spans)
   bool rebuild_now_ = false;  // this step's decision, shared by the team
   Vec3 base_force_sum_{};    // N, over the steps since the last take_base_force_sum()
 };

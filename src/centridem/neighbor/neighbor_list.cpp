@@ -141,24 +141,31 @@ NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
 
 void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t i,
                                  std::vector<std::uint32_t>& out) const {
-  const std::size_t first = out.size();
+  const std::size_t first = out.size(), n = p.size();
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i], reach_i = p.radius[i] + skin_;
   const bool fixed_i = p.fixed[i] != 0;
+  auto near = [&](double x, double y, double z, double radius) {
+    const double dx = Box::nearest_wrapped_image(x - xi, half.x, L.x);
+    const double dy = Box::nearest_wrapped_image(y - yi, half.y, L.y);
+    const double dz = Box::nearest_wrapped_image(z - zi, half.z, L.z);
+    const double reach = reach_i + radius;
+    return dx * dx + dy * dy + dz * dz < reach * reach;
+  };
   if (!grid_) {
-    for (std::size_t j = i + 1; j < p.size(); ++j) {
-      if (fixed_i && p.fixed[j]) continue;
-      const double dx = Box::nearest_wrapped_image(p.x[j] - xi, half.x, L.x);
-      const double dy = Box::nearest_wrapped_image(p.y[j] - yi, half.y, L.y);
-      const double dz = Box::nearest_wrapped_image(p.z[j] - zi, half.z, L.z);
-      const double reach = reach_i + p.radius[j];
-      if (dx * dx + dy * dy + dz * dz < reach * reach) out.push_back(static_cast<std::uint32_t>(j));
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!owns(i, j, n) || (fixed_i && p.fixed[j])) continue;
+      if (near(p.x[j], p.y[j], p.z[j], p.radius[j])) out.push_back(static_cast<std::uint32_t>(j));
     }
     return;
   }
   // The grid's copies of the particles, in cell order: each cell's candidates are read in
   // order, without going through their indices.
   const Grid& grid = *grid_;
+  auto consider = [&](std::uint32_t k) {
+    if (fixed_i && grid.fixed[k]) return;
+    if (near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k])) out.push_back(grid.members[k]);
+  };
   const auto& cells = grid.cells;
   const std::uint32_t c = grid.cell_of[i];
   const int cx = static_cast<int>(c % cells[0]);
@@ -176,17 +183,19 @@ void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t
         }
         if (!inside) continue;
         const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
-        // A cell lists its members in increasing index order: its partners j > i are its last
-        // members, visited from the end.
-        for (std::uint32_t k = grid.start[nb + 1]; k-- > grid.start[nb];) {
+        // A cell lists its members in increasing index order, so the partners that i owns are
+        // a run at its end (j > i, up to n/2 ahead) and, for i past the ring's middle, a run
+        // at its start (j more than n/2 behind): each is walked from its end of the cell.
+        const std::uint32_t cell_first = grid.start[nb], cell_end = grid.start[nb + 1];
+        for (std::uint32_t k = cell_end; k-- > cell_first;) {
           const std::uint32_t j = grid.members[k];
           if (j <= i) break;
-          if (fixed_i && grid.fixed[k]) continue;
-          const double ex = Box::nearest_wrapped_image(grid.x[k] - xi, half.x, L.x);
-          const double ey = Box::nearest_wrapped_image(grid.y[k] - yi, half.y, L.y);
-          const double ez = Box::nearest_wrapped_image(grid.z[k] - zi, half.z, L.z);
-          const double reach = reach_i + grid.radius[k];
-          if (ex * ex + ey * ey + ez * ez < reach * reach) out.push_back(j);
+          if (owns(i, j, n)) consider(k);
+        }
+        for (std::uint32_t k = cell_first; k < cell_end; ++k) {
+          const std::uint32_t j = grid.members[k];
+          if (j >= i || !owns(i, j, n)) break;
+          consider(k);
         }
       }
   // Sorted partners make the force summation order independent of the cell layout.

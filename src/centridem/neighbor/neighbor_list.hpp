@@ -1,7 +1,8 @@
 #pragma once
-// Verlet neighbour list built from a cell grid: a half list (each pair once, j > i) of all
-// pairs closer than r_i + r_j + skin, valid until some particle has moved more than half
-// the skin since the build. Pairs of two fixed particles are left out: they never interact.
+// Verlet neighbour list built from a cell grid: a half list (each pair once, under the
+// particle that owns it) of all pairs closer than r_i + r_j + skin, valid until some particle
+// has moved more than half the skin since the build. Pairs of two fixed particles are left
+// out: they never interact.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +17,16 @@ namespace centridem {
 class NeighborList {
  public:
   explicit NeighborList(double skin) : skin_(skin) {}
+
+  // Whether i owns its pair with j among n particles: j is one of the n/2 indices that follow
+  // i on the ring 0, 1, ..., n-1, 0, ... (a tie at exactly n/2 goes to the lower index).
+  // The particles are in spatial order along a periodic direction, so a plain j > i rule
+  // would give the first block of particles the pairs across both of its faces (the second
+  // through the periodic wrap) and a thread team uneven work; on the ring each block owns
+  // the pairs across one face.
+  static constexpr bool owns(std::size_t i, std::size_t j, std::size_t n) {
+    return j > i ? 2 * (j - i) <= n : 2 * (i - j) > n;
+  }
 
   // Whether the list is stale for particles [begin, end): built for another particle count,
   // or one of them has moved more than half the skin since the build.
@@ -47,8 +58,8 @@ class NeighborList {
     std::vector<std::uint8_t> fixed;
   };
   double cutoff(const Particles&) const;  // the longest pair reach: 2 r_max + skin
-  // Appends the partners j > i of particle i, in increasing order, to `out`: from the grid
-  // when there is one, else from all particles.
+  // Appends the partners j that particle i owns, in increasing order, to `out`: from the
+  // grid when there is one, else from all particles.
   void find_partners(const Particles&, const Box&, std::size_t i, std::vector<std::uint32_t>& out) const;
 
   double skin_;
