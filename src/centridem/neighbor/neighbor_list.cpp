@@ -159,45 +159,60 @@ void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t
     }
     return;
   }
-  // The grid's copies of the particles, in cell order: each cell's candidates are read in
-  // order, without going through their indices.
+  // The 27 neighbour cells are 9 rows of 3 cells along x. A row's cells are consecutive in
+  // cell order, so their members are one run of the grid's copies (two where the row wraps
+  // around a periodic x), read in order and tested without branches: faster than walking
+  // cell by cell, as a cell holds only a particle or two.
   const Grid& grid = *grid_;
-  auto consider = [&](std::uint32_t k) {
-    if (fixed_i && grid.fixed[k]) return;
-    if (near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k])) out.push_back(grid.members[k]);
-  };
   const auto& cells = grid.cells;
   const std::uint32_t c = grid.cell_of[i];
   const int cx = static_cast<int>(c % cells[0]);
   const int cy = static_cast<int>((c / cells[0]) % cells[1]);
   const int cz = static_cast<int>(c / (static_cast<std::size_t>(cells[0]) * cells[1]));
+  // The runs [begin, end) of the grid's copies to test, and how many they hold.
+  std::array<std::array<std::uint32_t, 2>, 18> runs;
+  int run_count = 0;
+  std::size_t candidates = 0;
+  auto add_run = [&](std::size_t row, int x0, int x1) {  // cells x0..x1 of the row
+    const std::uint32_t begin = grid.start[row + x0], end = grid.start[row + x1 + 1];
+    runs[run_count++] = {begin, end};
+    candidates += end - begin;
+  };
   for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        std::array<int, 3> nc{cx + dx, cy + dy, cz + dz};
-        bool inside = true;
-        for (int d = 0; d < 3; ++d) {
-          if (nc[d] >= 0 && nc[d] < cells[d]) continue;
-          if (box.periodic[d]) nc[d] = (nc[d] + cells[d]) % cells[d];
-          else inside = false;
-        }
-        if (!inside) continue;
-        const std::size_t nb = (static_cast<std::size_t>(nc[2]) * cells[1] + nc[1]) * cells[0] + nc[0];
-        // A cell lists its members in increasing index order, so the partners that i owns are
-        // a run at its end (j > i, up to n/2 ahead) and, for i past the ring's middle, a run
-        // at its start (j more than n/2 behind): each is walked from its end of the cell.
-        const std::uint32_t cell_first = grid.start[nb], cell_end = grid.start[nb + 1];
-        for (std::uint32_t k = cell_end; k-- > cell_first;) {
-          const std::uint32_t j = grid.members[k];
-          if (j <= i) break;
-          if (owns(i, j, n)) consider(k);
-        }
-        for (std::uint32_t k = cell_first; k < cell_end; ++k) {
-          const std::uint32_t j = grid.members[k];
-          if (j >= i || !owns(i, j, n)) break;
-          consider(k);
-        }
+    for (int dy = -1; dy <= 1; ++dy) {
+      std::array<int, 2> yz{cy + dy, cz + dz};
+      bool inside = true;
+      for (int e = 0; e < 2; ++e) {
+        const int d = e + 1;
+        if (yz[e] >= 0 && yz[e] < cells[d]) continue;
+        if (box.periodic[d]) yz[e] = (yz[e] + cells[d]) % cells[d];
+        else inside = false;
       }
+      if (!inside) continue;
+      const std::size_t row = (static_cast<std::size_t>(yz[1]) * cells[1] + yz[0]) * cells[0];
+      if (!box.periodic[0]) {
+        add_run(row, std::max(cx - 1, 0), std::min(cx + 1, cells[0] - 1));
+      } else if (cx == 0) {  // a periodic x has at least 3 cells
+        add_run(row, cells[0] - 1, cells[0] - 1);
+        add_run(row, 0, 1);
+      } else if (cx == cells[0] - 1) {
+        add_run(row, cx - 1, cx);
+        add_run(row, 0, 0);
+      } else {
+        add_run(row, cx - 1, cx + 1);
+      }
+    }
+  out.resize(first + candidates);
+  std::uint32_t* found = out.data() + first;
+  for (int r = 0; r < run_count; ++r)
+    for (std::uint32_t k = runs[r][0]; k < runs[r][1]; ++k) {
+      const std::uint32_t j = grid.members[k];
+      const bool keep = owns(i, j, n) & !(fixed_i & (grid.fixed[k] != 0)) &
+                        near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k]);
+      *found = j;
+      found += keep;
+    }
+  out.resize(static_cast<std::size_t>(found - out.data()));
   // Sorted partners make the force summation order independent of the cell layout.
   std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
 }

@@ -24,8 +24,11 @@ class NeighborList {
   // would give the first block of particles the pairs across both of its faces (the second
   // through the periodic wrap) and a thread team uneven work; on the ring each block owns
   // the pairs across one face.
+  // Written without branches: the list build tests it on every candidate, where j > i is a
+  // coin toss the branch predictor loses.
   static constexpr bool owns(std::size_t i, std::size_t j, std::size_t n) {
-    return j > i ? 2 * (j - i) <= n : 2 * (i - j) > n;
+    const std::size_t ahead = j - i + static_cast<std::size_t>(j < i) * n;
+    return (j != i) & ((2 * ahead < n) | ((2 * ahead == n) & (i < j)));
   }
 
   // Whether the list is stale for particles [begin, end): built for another particle count,
