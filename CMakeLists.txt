@@ -90,7 +90,9 @@ if(CENTRIDEM_BUILD_TESTS)
   target_compile_definitions(centridem_tests PRIVATE CENTRIDEM_EXE="$<TARGET_FILE:centridem>")
   add_dependencies(centridem_tests centridem)
   include(GoogleTest)
-  gtest_discover_tests(centridem_tests DISCOVERY_TIMEOUT 60)
+  # Tests run side by side (ctest -j) on few cores: threads that spin at a barrier while their
+  # partner waits for a core would slow the 2-thread tests many times over.
+  gtest_discover_tests(centridem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endif()
 
 if(CENTRIDEM_BUILD_BENCH)

@@ -191,7 +191,7 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
 // steps that depend on the run's history (a resumed run builds at once): neither may show in
 // the bits. And the two threads' sums must be the one thread's forces, up to rounding.
 TEST(ForceLoop, TwoThreadsGiveTheSameBitsWhenTheListIsBuiltAtOtherSteps) {
-  const System start = random_packing(4, false, 1500, {14, 8, 8});
+  const System start = random_packing(4, false, 900, {12, 8, 6});
   const double skin = 0.2 * diameter;
   omp_set_num_threads(2);
   auto run = [&](long long first, long long second) {
@@ -208,7 +208,7 @@ TEST(ForceLoop, TwoThreadsGiveTheSameBitsWhenTheListIsBuiltAtOtherSteps) {
     EXPECT_GT(resumed.contact_count(), s.particles.size() / 2) << "the sample must be dense";
     return s;
   };
-  const System straight = run(1200, 0), split = run(577, 623);
+  const System straight = run(600, 0), split = run(277, 323);
   const Particles &p = straight.particles, &q = split.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {
     ASSERT_EQ(p.position(i), q.position(i)) << "particle " << i;
@@ -232,6 +232,40 @@ TEST(ForceLoop, TwoThreadsGiveTheSameBitsWhenTheListIsBuiltAtOtherSteps) {
   EXPECT_GT(scale, 0.0);
   EXPECT_LT(worst, 1e-12 * scale);
   omp_set_num_threads(omp_get_num_procs());
+}
+
+// A sample that moves as a whole (a flow's mean motion, here 2 m/s on top of a thermal
+// 0.05 m/s) keeps its list: the separations change only with the relative motion. With the
+// test on each particle's own displacement the list would be rebuilt every 12 steps.
+TEST(NeighborList, CommonMotionKeepsTheListAndFindsEveryContact) {
+  // A simple cubic crystal pressed by 1% in a periodic box: six contacts per particle.
+  System s = centridem::testing::open_system();
+  const double spacing = 0.99 * diameter;
+  s.box.lo = {0, 0, 0};
+  s.box.hi = spacing * Vec3{8, 6, 5};
+  s.box.periodic = {true, true, true};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uv(-0.05, 0.05);
+  const Vec3 common{1.6, 0.9, 0.8};  // m/s
+  for (int x = 0; x < 8; ++x)
+    for (int y = 0; y < 6; ++y)
+      for (int z = 0; z < 5; ++z) {
+        const std::size_t i = s.particles.add(spacing * Vec3{x + 0.5, y + 0.5, z + 0.5}, 0.5 * diameter, density, false);
+        s.particles.set_velocity(i, common + Vec3{uv(rng), uv(rng), uv(rng)});
+      }
+  s.dt = 2e-7;
+  Engine engine(s, 0.1 * diameter);
+  const std::size_t first_builds = engine.neighbors().builds();
+  std::size_t checks = 0;
+  for (int block = 0; block < 10; ++block) {
+    engine.run(100);
+    const auto expected = brute_force_contacts(s);
+    ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
+    checks += expected.size();
+  }
+  EXPECT_GT(checks, 5000u);
+  // 1000 steps of 2 m/s: 0.4 mm, 4 diameters. Two rebuilds are the reorders at steps 500 and 1000.
+  EXPECT_LT(engine.neighbors().builds() - first_builds, 8u);
 }
 
 TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {

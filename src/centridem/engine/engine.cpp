@@ -112,7 +112,7 @@ Engine::Engine(System& system, double skin) : sys_(system), neighbors_(skin) { r
 int Engine::prepare_team() {
   const int threads = thread_count(sys_.particles.size());
   if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(threads);
-  moved_.assign(threads, 0);
+  drift_.assign(threads, {});
   team_ = threads;
   return threads;
 }
@@ -183,7 +183,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
-  moved_[t] = neighbors_.moved(p, sys_.box, b.begin, b.end);
+  drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end);
 #pragma omp barrier
 #pragma omp single
   {
@@ -193,7 +193,9 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     // when the list was last built) keeps a resumed run on the same bits.
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
-    rebuild_now_ = reorder_now || list_team_ != T || std::any_of(moved_.begin(), moved_.begin() + T, [](char m) { return m != 0; });
+    NeighborList::Drift drift = drift_[0];
+    for (int u = 1; u < T; ++u) drift.merge(drift_[u]);
+    rebuild_now_ = reorder_now || list_team_ != T || neighbors_.stale(drift);
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;

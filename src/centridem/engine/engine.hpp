@@ -85,7 +85,7 @@ class Engine {
   NeighborList neighbors_;
   std::vector<contact::Damping> pair_damping_;  // per list entry
   std::vector<ThreadForces> buffers_;
-  std::vector<char> moved_;  // per thread: a particle of its block moved beyond half the skin
+  std::vector<NeighborList::Drift> drift_;  // per thread: its block's since the list build
   int team_ = 1;             // threads of the last force computation
   int list_team_ = 0;        // threads that built the list (and set the buffers' spans)
   bool rebuild_now_ = false;  // this step's decision, shared by the team

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "centridem/core/vector_clones.hpp"
 
@@ -10,33 +11,47 @@ namespace centridem {
 
 namespace {
 
-// Whether a particle of [begin, end) that is not fixed is farther than sqrt(limit2) from its
-// place (x0, y0, z0) at the last build. No early exit: the whole loop vectorises, and most
-// steps have to look at every particle anyway.
+// The displacements of particles [begin, end) from their places (x0, y0, z0) at the last
+// build: one vector loop of reductions (their values do not depend on the order).
 CENTRIDEM_VECTOR_CLONES
-bool any_moved_beyond(const Particles& p, const Box& box, const double* __restrict x0, const double* __restrict y0,
-                      const double* __restrict z0, double limit2, std::size_t begin, std::size_t end) {
+NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
+                             const double* __restrict y0, const double* __restrict z0, std::size_t begin,
+                             std::size_t end) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
-  const std::uint8_t* __restrict fixed = p.fixed.data();
-  int far = 0;
-#pragma omp simd reduction(| : far)
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+#pragma omp simd reduction(max : largest2, hx, hy, hz) reduction(min : lx, ly, lz)
   for (std::size_t i = begin; i < end; ++i) {
     const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
     const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
     const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
-    far |= (!fixed[i] && dx * dx + dy * dy + dz * dz > limit2) ? 1 : 0;
+    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
+    hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
   }
-  return far != 0;
+  return {largest2, {lx, ly, lz}, {hx, hy, hz}};
 }
 
 }  // namespace
 
-bool NeighborList::moved(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
-  if (x0_.size() != p.size()) return true;
-  return any_moved_beyond(p, box, x0_.data(), y0_.data(), z0_.data(), 0.25 * skin_ * skin_, begin, end);
+void NeighborList::Drift::merge(const Drift& o) {
+  largest2 = std::max(largest2, o.largest2);
+  lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
+  hi = {std::max(hi.x, o.hi.x), std::max(hi.y, o.hi.y), std::max(hi.z, o.hi.z)};
+}
+
+NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  if (x0_.size() != p.size()) return {inf, {-inf, -inf, -inf}, {inf, inf, inf}};
+  return drift_of(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
+}
+
+bool NeighborList::stale(const Drift& d) const {
+  const double limit2 = 0.25 * skin_ * skin_;
+  return d.largest2 > limit2 && 0.25 * norm2(d.hi - d.lo) > limit2;
 }
 
 double NeighborList::cutoff(const Particles& p) const {

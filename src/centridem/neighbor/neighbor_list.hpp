@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -31,9 +32,23 @@ class NeighborList {
     return (j != i) & ((2 * ahead < n) | ((2 * ahead == n) & (i < j)));
   }
 
-  // Whether the list is stale for particles [begin, end): built for another particle count,
-  // or one of them has moved more than half the skin since the build.
-  bool moved(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
+  // How far particles have moved since the last build: the largest displacement, and the
+  // range of each component. Found per block of particles, then merged.
+  struct Drift {
+    // m^2: the largest |displacement|^2; m: the least and greatest displacement components
+    // (an empty range for no particles). All infinite for a list built for another count.
+    static constexpr double inf = std::numeric_limits<double>::infinity();
+    double largest2 = 0;
+    Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+    void merge(const Drift&);
+  };
+  Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
+  // Whether the list may miss a pair after that drift. It may not if no particle has moved
+  // half the skin, or if all have moved by a common shift s give or take less than half the
+  // skin: a separation then changes by at most |d_i - s| + |d_j - s| < skin. With s the
+  // centre of the displacements' range the second test is half the range's diagonal; it keeps
+  // a list through the sample's mean motion, such as a flow's, the first test does not.
+  bool stale(const Drift&) const;
   // The particles in cell order (z, y, x of the search grid): neighbours in space become
   // neighbours in memory, which keeps the force loop in cache.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
