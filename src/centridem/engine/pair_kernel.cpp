@@ -72,7 +72,7 @@ void evaluate_batch(const Particles& p, const Box& box, const contact::Material&
   }
 }
 
-void add_forces(const ContactBatch& b, double* sums, Isa isa) {
+void add_forces(const ContactBatch& b, double* sums, [[maybe_unused]] Isa isa) {
 #if defined(CENTRIDEM_KERNEL_AVX512)
   if (isa == Isa::avx512) return add_forces_avx512(b, sums);
 #endif

@@ -222,8 +222,9 @@ void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t
   for (int r = 0; r < run_count; ++r)
     for (std::uint32_t k = runs[r][0]; k < runs[r][1]; ++k) {
       const std::uint32_t j = grid.members[k];
-      const bool keep = owns(i, j, n) & !(fixed_i & (grid.fixed[k] != 0)) &
-                        near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k]);
+      const bool both_fixed = fixed_i && grid.fixed[k];
+      const unsigned keep = static_cast<unsigned>(owns(i, j, n)) & static_cast<unsigned>(!both_fixed) &
+                            static_cast<unsigned>(near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k]));
       *found = j;
       found += keep;
     }

@@ -27,7 +27,6 @@ namespace centridem::study {
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
-constexpr double nan_value = std::numeric_limits<double>::quiet_NaN();
 
 [[noreturn]] void fail(const std::string& origin, const std::string& what) {
   throw io::CaseError(fmt::format("{}: {}", origin, what));
