@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 
 #include "centridem/core/vector_clones.hpp"
 
@@ -21,7 +20,7 @@ NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* _
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
-  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double inf = NeighborList::Drift::inf;
   double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
 #pragma omp simd reduction(max : largest2, hx, hy, hz) reduction(min : lx, ly, lz)
   for (std::size_t i = begin; i < end; ++i) {
@@ -44,7 +43,7 @@ void NeighborList::Drift::merge(const Drift& o) {
 }
 
 NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
-  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double inf = Drift::inf;
   if (x0_.size() != p.size()) return {inf, {-inf, -inf, -inf}, {inf, inf, inf}};
   return drift_of(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
 }
