@@ -358,11 +358,13 @@ TEST(Checkpoint, KilledCommandResumesToTheSameFinalState) {
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Kill it once it has written a checkpoint during the flow (a .prev exists then).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // Kill it once it has written a checkpoint during the flow (a .prev exists then). The
+  // deadline is generous: on a loaded machine this took over a minute.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(600);
   while (!fs::exists(dir / "killed" / "checkpoint.bin.prev") && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   kill(pid, SIGKILL);
+  ASSERT_TRUE(fs::exists(dir / "killed" / "checkpoint.bin.prev")) << "no second checkpoint within 600 s";
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed";

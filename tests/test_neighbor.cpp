@@ -261,6 +261,7 @@ TEST(NeighborList, CommonMotionKeepsTheListAndFindsEveryContact) {
     engine.run(100);
     const auto expected = brute_force_contacts(s);
     ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
+    ASSERT_EQ(engine.contact_count(), expected.size()) << "the force loop's shortlists missed a contact, block " << block;
     checks += expected.size();
   }
   EXPECT_GT(checks, 5000u);
@@ -277,9 +278,12 @@ TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {
       engine.run(100);
       const auto expected = brute_force_contacts(s);
       ASSERT_EQ(engine_contacts(engine), expected) << "seed " << seed << " block " << block;
+      // The force loop reads only the shortlists; it counts the walls' contacts too.
+      ASSERT_EQ(engine.contact_count(), engine.contacts().size()) << "seed " << seed << " block " << block;
       checks += expected.size();
     }
     EXPECT_GT(engine.neighbors().builds(), 5u) << "the test must cross many rebuilds";
+    EXPECT_GT(engine.shortlists(), 2 * engine.neighbors().builds()) << "and many more shortlists";
     EXPECT_GT(checks, 1000u);
   }
 }

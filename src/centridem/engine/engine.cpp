@@ -107,7 +107,9 @@ std::vector<PlaneWall> box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}, true}, {hi, {0, -1, 0}}, {lo, {0, 0, 1}}, {hi, {0, 0, -1}}};
 }
 
-Engine::Engine(System& system, double skin) : sys_(system), neighbors_(skin) { refresh(); }
+Engine::Engine(System& system, double skin) : sys_(system), neighbors_(skin), shortlist_margin_(0.25 * skin) {
+  refresh();
+}
 
 int Engine::prepare_team() {
   const int threads = thread_count(sys_.particles.size());
@@ -118,7 +120,7 @@ int Engine::prepare_team() {
 }
 
 // Collective over the team, like NeighborList::build: each thread works out the damping
-// coefficients of its own block's entries, the only ones its pair_forces reads.
+// coefficients of its own block's entries, the only ones its shortlist reads.
 void Engine::rebuild_neighbors(int t, int T) {
   const Particles& p = sys_.particles;
   neighbors_.build(p, sys_.box, t, T);
@@ -141,12 +143,52 @@ void Engine::rebuild_neighbors(int t, int T) {
   }
 }
 
+// Each thread keeps the entries of its own block that are within the margin, as the list
+// has them, and their damping: a subsequence of the list, so the force loop adds the same
+// contacts in the same order whenever the shortlists were made.
+void Engine::shortlist(int t, int T) {
+  const Particles& p = sys_.particles;
+  const Block b = block_of(p.size(), t, T);
+#pragma omp single
+  {
+    shortlist_x_.resize(p.size());
+    shortlist_y_.resize(p.size());
+    shortlist_z_.resize(p.size());
+    ++shortlists_;
+  }
+  const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
+  const std::uint32_t* __restrict owners = neighbors_.owners().data();
+  const std::uint32_t* __restrict partners = neighbors_.partners().data();
+  const std::size_t first = offsets[b.begin], last = offsets[b.end];
+  ThreadForces& mine = buffers_[t];
+  mine.owners.resize(last - first);
+  mine.partners.resize(last - first);
+  mine.damping.resize(last - first);
+  std::size_t kept = 0;
+  for (std::size_t k = first; k < last; ++k) {
+    const std::uint32_t i = owners[k], j = partners[k];
+    const double d2 = norm2(sys_.box.minimum_image(p.position(j) - p.position(i)));
+    const double reach = p.radius[i] + p.radius[j] + shortlist_margin_;
+    mine.owners[kept] = i;
+    mine.partners[kept] = j;
+    mine.damping[kept] = pair_damping_[k];
+    kept += d2 < reach * reach;
+  }
+  mine.owners.resize(kept);
+  mine.partners.resize(kept);
+  mine.damping.resize(kept);
+  std::copy(p.x.begin() + b.begin, p.x.begin() + b.end, shortlist_x_.begin() + b.begin);
+  std::copy(p.y.begin() + b.begin, p.y.begin() + b.end, shortlist_y_.begin() + b.begin);
+  std::copy(p.z.begin() + b.begin, p.z.begin() + b.end, shortlist_z_.begin() + b.begin);
+}
+
 void Engine::refresh() {
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     rebuild_neighbors(t, T);
+    shortlist(t, T);
     const Block b = block_of(sys_.particles.size(), t, T);
-    pair_forces(t, b.begin, b.end);
+    pair_forces(t);
 #pragma omp barrier
     sum_forces(t, b.begin, b.end);
   });
@@ -155,6 +197,7 @@ void Engine::refresh() {
 void Engine::reorder() {
   sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
   rebuild_neighbors(0, 1);
+  shortlist(0, 1);
 }
 
 void Engine::step() { run(1); }
@@ -183,7 +226,15 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
-  drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end);
+  const bool shortlisted = shortlist_x_.size() == p.size();
+  if (shortlisted)
+    drift_[t] = NeighborList::drift_since(p, sys_.box, shortlist_x_.data(), shortlist_y_.data(), shortlist_z_.data(),
+                                          b.begin, b.end);
+  auto merged_drift = [&] {
+    NeighborList::Drift drift = drift_[0];
+    for (int u = 1; u < T; ++u) drift.merge(drift_[u]);
+    return drift;
+  };
 #pragma omp barrier
 #pragma omp single
   {
@@ -193,15 +244,22 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     // when the list was last built) keeps a resumed run on the same bits.
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
-    NeighborList::Drift drift = drift_[0];
-    for (int u = 1; u < T; ++u) drift.merge(drift_[u]);
-    rebuild_now_ = reorder_now || list_team_ != T || neighbors_.stale(drift);
+    rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
+    shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(merged_drift(), shortlist_margin_);
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;
   }
+  if (shortlist_now_ && !rebuild_now_) {
+    // New shortlists need a list that holds every pair within the margin now.
+    drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end);
+#pragma omp barrier
+#pragma omp single
+    rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+  }
   if (rebuild_now_) rebuild_neighbors(t, T);
-  pair_forces(t, b.begin, b.end);
+  if (shortlist_now_) shortlist(t, T);
+  pair_forces(t);
 #pragma omp barrier
   sum_forces(t, b.begin, b.end);
   integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
@@ -210,15 +268,15 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
 // Each thread sums the pair forces of its block of particles (as i) into its own buffer;
 // sum_forces then adds the buffers in thread order: no atomics, and for a given thread
 // count the same bits every run.
-void Engine::pair_forces(int t, std::size_t begin, std::size_t end) {
+void Engine::pair_forces(int t) {
   const Particles& p = sys_.particles;
-  const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
-  const kernel::PairList list{neighbors_.owners().data(), neighbors_.partners().data(), pair_damping_.data()};
   ThreadForces& b = buffers_[t];
+  const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping.data()};
   b.reset(p.size());
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
-  for (std::size_t k = offsets[begin]; k < offsets[end]; k += batch) {
-    kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, offsets[end] - k), *b.batch);
+  const std::size_t entries = b.owners.size();
+  for (std::size_t k = 0; k < entries; k += batch) {
+    kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, entries - k), *b.batch);
     b.add_batch();
   }
 }

@@ -40,6 +40,7 @@ class Engine {
   System& system() { return sys_; }
   const System& system() const { return sys_; }
   const NeighborList& neighbors() const { return neighbors_; }
+  std::size_t shortlists() const { return shortlists_; }
 
   // Total force (N) that the flowing particles exert on the base (fixed particles and the
   // walls marked is_base), from the last force computation.
@@ -53,7 +54,9 @@ class Engine {
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
   void advance(int t, int T, bool add_previous_base_force);
-  void pair_forces(int t, std::size_t begin, std::size_t end);
+  // Thread t's shortlist of its block's list entries, anew from the current positions.
+  void shortlist(int t, int T);
+  void pair_forces(int t);
   void sum_forces(int t, std::size_t begin, std::size_t end);
   int prepare_team();
   // Builds the neighbour list and the damping coefficients of its pairs; called by every
@@ -67,6 +70,12 @@ class Engine {
     // The particles this thread's pairs add to, [first, first + span) on the ring of n
     // particles: its block and the partners beyond its end. Set at each list build.
     std::size_t first = 0, span = 0;
+    // The shortlist: the list entries of this thread's block closer than r_i + r_j +
+    // shortlist_margin at its making, with their damping coefficients, in the list's order.
+    // These are the pairs that can touch before some separation shrinks by the margin, and the
+    // only ones the force loop reads.
+    std::vector<std::uint32_t> owners, partners;
+    std::vector<contact::Damping> damping;
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
@@ -85,10 +94,16 @@ class Engine {
   NeighborList neighbors_;
   std::vector<contact::Damping> pair_damping_;  // per list entry
   std::vector<ThreadForces> buffers_;
-  std::vector<NeighborList::Drift> drift_;  // per thread: its block's since the list build
+  std::vector<NeighborList::Drift> drift_;  // per thread: its block's, since the shortlists or the list
+  // m: the shortlists' margin, a quarter of the skin (docs/performance.md, session 7), and the
+  // positions at their making.
+  double shortlist_margin_;
+  std::vector<double> shortlist_x_, shortlist_y_, shortlist_z_;
+  std::size_t shortlists_ = 0;  // how many times the team made them
   int team_ = 1;             // threads of the last force computation
   int list_team_ = 0;        // threads that built the list (and set the buffers' spans)
-  bool rebuild_now_ = false;  // this step's decision, shared by the team
+  // This step's decisions, shared by the team: the list, the shortlists.
+  bool rebuild_now_ = false, shortlist_now_ = false;
   Vec3 base_force_sum_{};    // N, over the steps since the last take_base_force_sum()
 };
 

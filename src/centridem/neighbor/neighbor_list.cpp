@@ -8,14 +8,11 @@
 
 namespace centridem {
 
-namespace {
-
-// The displacements of particles [begin, end) from their places (x0, y0, z0) at the last
-// build: one vector loop of reductions (their values do not depend on the order).
+// One vector loop of reductions (their values do not depend on the order).
 CENTRIDEM_VECTOR_CLONES
-NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
-                             const double* __restrict y0, const double* __restrict z0, std::size_t begin,
-                             std::size_t end) {
+NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* __restrict x0,
+                                              const double* __restrict y0, const double* __restrict z0,
+                                              std::size_t begin, std::size_t end) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
@@ -34,8 +31,6 @@ NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* _
   return {largest2, {lx, ly, lz}, {hx, hy, hz}};
 }
 
-}  // namespace
-
 void NeighborList::Drift::merge(const Drift& o) {
   largest2 = std::max(largest2, o.largest2);
   lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
@@ -45,11 +40,11 @@ void NeighborList::Drift::merge(const Drift& o) {
 NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
   constexpr double inf = Drift::inf;
   if (x0_.size() != p.size()) return {inf, {-inf, -inf, -inf}, {inf, inf, inf}};
-  return drift_of(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
+  return drift_since(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
 }
 
-bool NeighborList::stale(const Drift& d) const {
-  const double limit2 = 0.25 * skin_ * skin_;
+bool NeighborList::may_have_closed(const Drift& d, double closing) {
+  const double limit2 = 0.25 * closing * closing;
   return d.largest2 > limit2 && 0.25 * norm2(d.hi - d.lo) > limit2;
 }
 

@@ -43,12 +43,18 @@ class NeighborList {
     void merge(const Drift&);
   };
   Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
-  // Whether the list may miss a pair after that drift. It may not if no particle has moved
-  // half the skin, or if all have moved by a common shift s give or take less than half the
-  // skin: a separation then changes by at most |d_i - s| + |d_j - s| < skin. With s the
-  // centre of the displacements' range the second test is half the range's diagonal; it keeps
-  // a list through the sample's mean motion, such as a flow's, the first test does not.
-  bool stale(const Drift&) const;
+  // The same from any recorded positions (x0, y0, z0) of the particles.
+  static Drift drift_since(const Particles&, const Box&, const double* x0, const double* y0, const double* z0,
+                           std::size_t begin, std::size_t end);
+  // Whether some separation may have shrunk by `closing` (m) or more during that drift. It
+  // cannot if no particle has moved closing/2, or if all have moved by a common shift s give
+  // or take less than closing/2: a separation changes by at most |d_i - s| + |d_j - s|. With s
+  // the centre of the displacements' range the second test is half the range's diagonal; it
+  // keeps a list through the sample's mean motion, such as a flow's, the first test does not.
+  static bool may_have_closed(const Drift&, double closing);
+  // Whether the list may miss a pair closer than r_i + r_j + margin after that drift
+  // (0 <= margin < skin); margin 0: a pair in contact.
+  bool stale(const Drift& d, double margin = 0) const { return may_have_closed(d, skin_ - margin); }
   // The particles in cell order (z, y, x of the search grid): neighbours in space become
   // neighbours in memory, which keeps the force loop in cache.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;

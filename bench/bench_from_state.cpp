@@ -1,0 +1,61 @@
+// Times the engine's step loop from a flowing state of the study, such as a finished case's
+// state.bin under docs/results/paper/: the developed flow the sweeps spend their time in
+// (bench_whole_run times a young flow grown from rest).
+//
+//   build/bench_from_state STATE [STEPS [REPEATS [KEY=VALUE...]]]
+//   OMP_NUM_THREADS=1 build/bench_from_state docs/results/paper/ng_N50/state.bin 1500 5
+//
+// The case is the study's default with field.N=50 and the given KEY=VALUE overrides (e.g.
+// field.scenario=centrifugal+coriolis field.log_R_over_H0=4 run.skin_d=0.3); PACKING (default:
+// the paper sweep's packing) gives H0, on which the field depends. Each repeat starts from a
+// copy of the state and prints one line:
+//   ns_per_particle_step VALUE builds LIST_BUILDS shortlists SHORTLISTS
+// (wall time of Engine::run over the flowing particles). To compare two builds, run them in
+// turn, several times each: a shared host's speed can drift by +-20% over minutes.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "centridem/engine/engine.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/scenario/chute.hpp"
+
+int main(int argc, char** argv) {
+  using namespace centridem;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s STATE [STEPS [REPEATS [KEY=VALUE...]]]\n", argv[0]);
+    return 2;
+  }
+  try {
+    const long long steps = argc > 2 ? std::stoll(argv[2]) : 1500;
+    const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
+    if (steps <= 0 || repeats <= 0) throw std::invalid_argument("STEPS and REPEATS must be positive");
+    std::vector<std::string> sets = {"field.N=50"};
+    for (int a = 4; a < argc; ++a) sets.emplace_back(argv[a]);
+    const io::Case c = io::parse_case("", "bench_from_state", sets);
+    const char* packing = std::getenv("PACKING");
+    System start = scenario::build_chute(c);
+    scenario::load_packing(start, packing ? packing : CENTRIDEM_SOURCE_DIR "/docs/results/paper/packings/packing-b6304f3cf084a659.bin");
+    const double H0 = bench::flow_height(c, start);
+    scenario::load_packing(start, argv[1]);
+    scenario::apply_flow_field(start, c, H0);
+    const double flowing = static_cast<double>(start.particles.flowing_count());
+    for (int r = 0; r < repeats; ++r) {
+      System s = start;
+      Engine engine(s, c.run.skin_d * c.material.diameter);
+      const auto t0 = std::chrono::steady_clock::now();
+      engine.run(steps);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu\n", 1e9 * seconds / (static_cast<double>(steps) * flowing),
+                  engine.neighbors().builds(), engine.shortlists());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_from_state: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
