@@ -8,11 +8,14 @@
 
 namespace centridem {
 
-// One vector loop of reductions (their values do not depend on the order).
+namespace {
+
+// One vector loop of reductions (their values do not depend on the order). Called only in
+// this file: clang emits no plain symbol for a function with clones for other files to call.
 CENTRIDEM_VECTOR_CLONES
-NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* __restrict x0,
-                                              const double* __restrict y0, const double* __restrict z0,
-                                              std::size_t begin, std::size_t end) {
+NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
+                             const double* __restrict y0, const double* __restrict z0, std::size_t begin,
+                             std::size_t end) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
@@ -31,6 +34,13 @@ NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box
   return {largest2, {lx, ly, lz}, {hx, hy, hz}};
 }
 
+}  // namespace
+
+NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* x0, const double* y0,
+                                              const double* z0, std::size_t begin, std::size_t end) {
+  return drift_of(p, box, x0, y0, z0, begin, end);
+}
+
 void NeighborList::Drift::merge(const Drift& o) {
   largest2 = std::max(largest2, o.largest2);
   lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
@@ -40,7 +50,7 @@ void NeighborList::Drift::merge(const Drift& o) {
 NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
   constexpr double inf = Drift::inf;
   if (x0_.size() != p.size()) return {inf, {-inf, -inf, -inf}, {inf, inf, inf}};
-  return drift_since(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
+  return drift_of(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
 }
 
 bool NeighborList::may_have_closed(const Drift& d, double closing) {
