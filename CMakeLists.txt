@@ -49,7 +49,7 @@ target_include_directories(centridem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_
 # multiply-adds, which round differently: the kernel's AVX-512 variant, whose instruction set
 # has them, then gives the same bits as the others (GCC contracts by default even in ISO mode).
 target_compile_options(centridem_lib PUBLIC -Wall -Wextra -Wpedantic -fno-math-errno -fno-trapping-math -ffp-contract=off)
-# The contact kernel's AVX-512 variant may use the hardware's gathers, which GCC's generic
+# The contact kernel's second AVX-512 variant uses the hardware's gathers, which GCC's generic
 # tuning replaces by scalar loads (src/centridem/engine/pair_kernel_avx512.cpp says why). The
 # tuning names are GCC's own and have changed between versions: the first one this compiler
 # takes is used, and without any the variant still works, only slower.
@@ -60,7 +60,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     string(MAKE_C_IDENTIFIER "${tune}" tune_id)
     check_cxx_compiler_flag("-mtune-ctrl=${tune}" CENTRIDEM_TUNE_${tune_id})
     if(CENTRIDEM_TUNE_${tune_id})
-      set_source_files_properties(${CMAKE_SOURCE_DIR}/src/centridem/engine/pair_kernel_avx512.cpp PROPERTIES
+      set_source_files_properties(${CMAKE_SOURCE_DIR}/src/centridem/engine/pair_kernel_avx512_gather.cpp PROPERTIES
                                   COMPILE_OPTIONS "-mtune-ctrl=${tune}")
       break()
     endif()

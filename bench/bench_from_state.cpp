@@ -9,7 +9,7 @@
 // field.scenario=centrifugal+coriolis field.log_R_over_H0=4 run.skin_d=0.3); PACKING (default:
 // the paper sweep's packing) gives H0, on which the field depends. Each repeat starts from a
 // copy of the state and prints one line:
-//   ns_per_particle_step VALUE builds LIST_BUILDS shortlists SHORTLISTS
+//   ns_per_particle_step VALUE builds LIST_BUILDS shortlists SHORTLISTS kernel ISA
 // (wall time of Engine::run over the flowing particles). To compare two builds, run them in
 // turn, several times each: a shared host's speed can drift by +-20% over minutes.
 #include <chrono>
@@ -21,6 +21,7 @@
 
 #include "bench_support.hpp"
 #include "centridem/engine/engine.hpp"
+#include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/scenario/chute.hpp"
 
@@ -50,8 +51,9 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       engine.run(steps);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu\n", 1e9 * seconds / (static_cast<double>(steps) * flowing),
-                  engine.neighbors().builds(), engine.shortlists());
+      std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu kernel %s\n",
+                  1e9 * seconds / (static_cast<double>(steps) * flowing), engine.neighbors().builds(), engine.shortlists(),
+                  kernel::isa_name(kernel::best_isa()));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_from_state: %s\n", e.what());

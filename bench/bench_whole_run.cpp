@@ -63,8 +63,17 @@ io::Case study_case(Scenario sc) {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The cache is used only if it holds exactly the particles build_chute gives for this
-// case (same count, radii and base), so a changed case or format just rebuilds it.
+// The particles' (radius, fixed) in a canonical order: the engine reorders the particles
+// along its space-filling curve, so a saved packing holds the case's particles permuted.
+std::vector<std::pair<double, std::uint8_t>> sorted_kinds(const Particles& p) {
+  std::vector<std::pair<double, std::uint8_t>> kinds;
+  for (std::size_t i = 0; i < p.size(); ++i) kinds.emplace_back(p.radius[i], p.fixed[i]);
+  std::sort(kinds.begin(), kinds.end());
+  return kinds;
+}
+
+// The cache is used only if it holds the particles build_chute gives for this case (same
+// count, radii and base, in any order), so a changed case or format just rebuilds it.
 bool load_cached_packing(System& s) {
   if (!std::filesystem::exists(packing_cache)) return false;
   System cached = s;
@@ -74,7 +83,7 @@ bool load_cached_packing(System& s) {
     std::fprintf(stderr, "ignoring the packing cache: %s\n", e.what());
     return false;
   }
-  if (cached.particles.radius != s.particles.radius || cached.particles.fixed != s.particles.fixed) {
+  if (sorted_kinds(cached.particles) != sorted_kinds(s.particles)) {
     std::fprintf(stderr, "ignoring the packing cache %s: made for another case\n", packing_cache.c_str());
     return false;
   }

@@ -2,6 +2,11 @@
 
 #include "centridem/engine/pair_kernel_passes.hpp"
 
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
 namespace centridem::kernel {
 
 namespace {
@@ -29,6 +34,7 @@ bool cpu_runs(Isa isa) {
 #endif
 #if defined(CENTRIDEM_KERNEL_AVX512)
     case Isa::avx512:
+    case Isa::avx512_gather:
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
 #endif
@@ -43,19 +49,38 @@ const char* isa_name(Isa isa) {
     case Isa::baseline: return "baseline";
     case Isa::avx2: return "avx2";
     case Isa::avx512: return "avx512";
+    case Isa::avx512_gather: return "avx512-gather";
   }
   return "?";
 }
 
 std::vector<Isa> supported_isas() {
   std::vector<Isa> out;
-  for (Isa isa : {Isa::baseline, Isa::avx2, Isa::avx512})
+  for (Isa isa : {Isa::baseline, Isa::avx2, Isa::avx512, Isa::avx512_gather})
     if (cpu_runs(isa)) out.push_back(isa);
   return out;
 }
 
 Isa best_isa() {
-  static const Isa best = supported_isas().back();
+  static const Isa best = [] {
+    const auto isas = supported_isas();
+    if (const char* name = std::getenv("CENTRIDEM_KERNEL_ISA")) {
+      for (Isa isa : isas)
+        if (std::strcmp(name, isa_name(isa)) == 0) return isa;
+      std::string known;
+      for (Isa isa : isas) known += std::string(" ") + isa_name(isa);
+      std::fprintf(stderr, "centridem: CENTRIDEM_KERNEL_ISA=%s is not one this build and CPU run (%s ); "
+                           "choosing automatically\n", name, known.c_str());
+    }
+#if defined(CENTRIDEM_KERNEL_AVX512)
+    // Gathers are ~5x slower where the host has the microcode mitigation of gather data
+    // sampling ("Downfall"); the kernel then runs ~20% faster without them. Where they are
+    // not slowed, they beat the emulation in the kernel (by ~17%, docs/performance.md) even
+    // when the probe finds them about even: hence the margin.
+    if (isas.back() == Isa::avx512_gather && gather_time_ratio_avx512() > 1.5) return Isa::avx512;
+#endif
+    return isas.back();
+  }();
   return best;
 }
 
@@ -64,6 +89,7 @@ void evaluate_batch(const Particles& p, const Box& box, const contact::Material&
   switch (isa) {
 #if defined(CENTRIDEM_KERNEL_AVX512)
     case Isa::avx512: return evaluate_avx512(p, box, mat, list, first, size, b);
+    case Isa::avx512_gather: return evaluate_avx512_gather(p, box, mat, list, first, size, b);
 #endif
 #if defined(CENTRIDEM_KERNEL_AVX2)
     case Isa::avx2: return evaluate_avx2(p, box, mat, list, first, size, b);
@@ -74,7 +100,7 @@ void evaluate_batch(const Particles& p, const Box& box, const contact::Material&
 
 void add_forces(const ContactBatch& b, double* sums, [[maybe_unused]] Isa isa) {
 #if defined(CENTRIDEM_KERNEL_AVX512)
-  if (isa == Isa::avx512) return add_forces_avx512(b, sums);
+  if (isa == Isa::avx512 || isa == Isa::avx512_gather) return add_forces_avx512(b, sums);
 #endif
   passes::add_forces(b, 0, sums);
 }

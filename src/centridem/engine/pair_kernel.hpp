@@ -40,11 +40,14 @@ struct PairList {
   const contact::Damping* damping;
 };
 
-// The instruction sets the kernel is compiled for. The engine uses the best one the CPU runs;
-// every one gives the same bits (a test compares them).
-enum class Isa { baseline, avx2, avx512 };
+// The instruction sets the kernel is compiled for; avx512_gather is avx512 with the hardware's
+// gathers. Every one gives the same bits (a test compares them), so the choice changes only
+// the speed. The engine uses the best one the CPU runs: the last, unless a probe finds the
+// host's gathers slow (then avx512), or the environment names one: CENTRIDEM_KERNEL_ISA=
+// baseline, avx2, avx512 or avx512-gather.
+enum class Isa { baseline, avx2, avx512, avx512_gather };
 const char* isa_name(Isa);
-std::vector<Isa> supported_isas();  // by this build and CPU, best last
+std::vector<Isa> supported_isas();  // by this build and CPU
 Isa best_isa();
 
 // Fills the batch with the list entries [first, first + size) (size <= capacity), finds the

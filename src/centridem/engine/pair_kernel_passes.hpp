@@ -11,10 +11,20 @@
 // GCC only: clang takes no gather tuning (CMakeLists.txt) and has AVX2 as its best.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define CENTRIDEM_KERNEL_AVX512 1
+#define CENTRIDEM_AVX512_TARGET __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,prefer-vector-width=512")))
 namespace centridem::kernel {
+// pair_kernel_avx512.cpp (scalar loads) and pair_kernel_avx512_gather.cpp (the hardware's
+// gathers): the same instructions but for how the separations pass reads the particles.
 void evaluate_avx512(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                      std::size_t size, ContactBatch&);
+void evaluate_avx512_gather(const Particles&, const Box&, const contact::Material&, const PairList&,
+                            std::size_t first, std::size_t size, ContactBatch&);
+void compact_avx512(ContactBatch&, std::size_t size);
 void add_forces_avx512(const ContactBatch&, double* sums);
+// Time of 8-wide AVX-512 gathers over that of the same loads done one by one and assembled
+// into a vector (best of a few short rounds): above 1 where the host makes gathers slow, as
+// the microcode mitigation of "Downfall" (gather data sampling) does.
+double gather_time_ratio_avx512();
 }
 #endif
 
