@@ -269,6 +269,97 @@ TEST(NeighborList, CommonMotionKeepsTheListAndFindsEveryContact) {
   EXPECT_LT(engine.neighbors().builds() - first_builds, 8u);
 }
 
+// The profile test of may_have_closed against every pair: particles displaced by a shear
+// of the height plus random offsets. Wherever it says no gap of at least from_gap can have
+// fallen below to_gap, none has; and it says so for the gentler of these cases, so that the
+// test checks something.
+TEST(NeighborList, ShearProfileBoundsEveryPairsClosing) {
+  const double d = diameter, r_max = 0.55 * d, from_gap = 0.2 * d, to_gap = 0.05 * d;
+  Box box;
+  box.lo = {0, 0, 0};
+  box.hi = d * Vec3{8, 10, 6};
+  box.periodic = {true, false, true};
+  std::size_t kept = 0, cases = 0;
+  // Up to 33: beyond, the shear moves particles more than half the box's length.
+  for (unsigned seed = 1; seed <= 33; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> ux(0, box.hi.x), uy(0, box.hi.y), uz(0, box.hi.z), ur(0.45 * d, r_max),
+        unit(-1, 1);
+    // A rising shear (the closing it allows is 0.15 d at a strain of ~0.3), offsets of 0 - 0.02 d.
+    const double strain = 0.012 * seed, jiggle = 0.002 * d * (seed % 10);
+    Particles p;
+    for (int i = 0; i < 300; ++i) p.add({ux(rng), uy(rng), uz(rng)}, ur(rng), density, false);
+    const std::vector<double> x0 = p.x, y0 = p.y, z0 = p.z;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      // A Bagnold-like profile along x (steeper at the base), and a little along z.
+      const double h = y0[i] / box.hi.y;
+      const double sx = strain * box.hi.y * (1.0 - std::pow(1.0 - h, 1.5)), sz = 0.3 * strain * y0[i];
+      p.set_position(i, box.wrap({x0[i] + sx + jiggle * unit(rng), y0[i] + jiggle * unit(rng),
+                                  z0[i] + sz + jiggle * unit(rng)}));
+    }
+    NeighborList::Layers layers = NeighborList::layers_for(box, 2 * r_max + from_gap);
+    ASSERT_GE(layers.sums.size(), 8u);
+    NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), nullptr, &layers);
+    const NeighborList::Profile profile = NeighborList::profile_of(layers);
+    const NeighborList::Drift drift =
+        NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), &profile);
+    ++cases;
+    if (NeighborList::may_have_closed(drift, from_gap, to_gap, r_max)) continue;
+    ++kept;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t j = i + 1; j < p.size(); ++j) {
+        const double reach = p.radius[i] + p.radius[j];
+        const double gap0 = norm(box.minimum_image(Vec3{x0[j] - x0[i], y0[j] - y0[i], z0[j] - z0[i]})) - reach;
+        if (gap0 < from_gap) continue;
+        const double gap = norm(box.minimum_image(p.position(j) - p.position(i))) - reach;
+        ASSERT_GT(gap, to_gap) << "seed " << seed << ": pair " << i << ", " << j << " closed from " << gap0 / d
+                               << " d to " << gap / d << " d, yet the drift said it could not";
+      }
+  }
+  // 5 of 33. With the profile's slope left out of the test, a pair closes unnoticed at seed 17.
+  EXPECT_GE(kept, 4u) << "the profile test must keep the list in the gentler cases";
+  EXPECT_LT(kept, cases) << "and not in the harshest";
+}
+
+// Layers of a crystal sliding over each other between two walls, as in a sheared flow:
+// touching in x and z, 1% apart in y, with random velocities that bring the layers into
+// contact here and there. Every contact is still found, with far fewer list builds than the
+// common-motion test alone needs.
+TEST(NeighborList, ShearedCrystalKeepsTheListAndFindsEveryContact) {
+  System s = centridem::testing::open_system();
+  const double spacing = 0.999 * diameter, layer_spacing = 1.01 * diameter;
+  s.box.lo = {0, 0, 0};
+  s.box.hi = Vec3{8 * spacing, 6 * layer_spacing, 5 * spacing};
+  s.box.periodic = {true, false, true};
+  s.walls.push_back({{0, 0, 0}, {0, 1, 0}, true});
+  s.walls.push_back({s.box.hi, {0, -1, 0}});
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> uv(-0.03, 0.03);
+  for (int x = 0; x < 8; ++x)
+    for (int y = 0; y < 6; ++y)
+      for (int z = 0; z < 5; ++z) {
+        const Vec3 at{spacing * (x + 0.5), layer_spacing * (y + 0.5), spacing * (z + 0.5)};
+        const std::size_t i = s.particles.add(at, 0.5 * diameter, density, false);
+        // 0.15 m/s more per layer, a shear rate of ~1500/s as in the study's chute: adjacent
+        // layers slide 0.6 diameters past each other in 2000 steps.
+        s.particles.set_velocity(i, Vec3{0.15 * (y - 2.5), 0, 0} + Vec3{uv(rng), uv(rng), uv(rng)});
+      }
+  s.dt = 2e-7;
+  Engine engine(s, 0.1 * diameter);
+  const std::size_t first_builds = engine.neighbors().builds();
+  std::size_t checks = 0;
+  for (int block = 0; block < 20; ++block) {
+    engine.run(100);
+    const auto expected = brute_force_contacts(s);
+    ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
+    ASSERT_EQ(engine.contact_count(), engine.contacts().size()) << "the shortlists missed a contact, block " << block;
+    checks += expected.size();
+  }
+  EXPECT_GT(checks, 5000u);
+  // 17 builds (4 of them the reorders); 40 with the profile test disabled.
+  EXPECT_LT(engine.neighbors().builds() - first_builds, 26u);
+}
+
 TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {
   for (unsigned seed : {1u, 2u, 3u}) {
     System s = random_packing(seed, false, 300);

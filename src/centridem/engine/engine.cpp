@@ -115,8 +115,23 @@ int Engine::prepare_team() {
   const int threads = thread_count(sys_.particles.size());
   if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(threads);
   drift_.assign(threads, {});
+  layers_.resize(threads);
   team_ = threads;
   return threads;
+}
+
+// Layers one list reach thick: thinner ones would resolve no finer a profile, whose pairs
+// are within a reach of each other.
+void Engine::clear_layers(int t) {
+  const NeighborList::Layers shape =
+      NeighborList::layers_for(sys_.box, 2.0 * neighbors_.largest_radius() + neighbors_.skin());
+  layers_[t].clear(shape.y_lo, shape.inv_width, shape.sums.size() / 4);
+}
+
+NeighborList::Layers Engine::merged_layers(int T) const {
+  NeighborList::Layers all = layers_[0];
+  for (int u = 1; u < T; ++u) all.merge(layers_[u]);
+  return all;
 }
 
 // Collective over the team, like NeighborList::build: each thread works out the damping
@@ -154,6 +169,10 @@ void Engine::shortlist(int t, int T) {
     shortlist_x_.resize(p.size());
     shortlist_y_.resize(p.size());
     shortlist_z_.resize(p.size());
+    // Their displacements start again from zero.
+    shortlist_profile_ = gathered_profile_ = {};
+    shortlist_age_ = 0;
+    gather_layers_ = true;
     ++shortlists_;
   }
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
@@ -227,9 +246,11 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
   const bool shortlisted = shortlist_x_.size() == p.size();
-  if (shortlisted)
+  if (shortlisted) {
+    if (gather_layers_) clear_layers(t);
     drift_[t] = NeighborList::drift_since(p, sys_.box, shortlist_x_.data(), shortlist_y_.data(), shortlist_z_.data(),
-                                          b.begin, b.end);
+                                          b.begin, b.end, &shortlist_profile_, gather_layers_ ? &layers_[t] : nullptr);
+  }
   auto merged_drift = [&] {
     NeighborList::Drift drift = drift_[0];
     for (int u = 1; u < T; ++u) drift.merge(drift_[u]);
@@ -245,17 +266,39 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
-    shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(merged_drift(), shortlist_margin_);
+    shortlist_now_ = rebuild_now_ ||
+                     NeighborList::may_have_closed(merged_drift(), shortlist_margin_, 0, neighbors_.largest_radius());
+    ++shortlist_age_;  // the steps of motion the drift just found
+    if (shortlisted && !shortlist_now_) {
+      if (gather_layers_) {
+        gathered_profile_ = NeighborList::profile_of(merged_layers(T));
+        gathered_age_ = shortlist_age_;
+      }
+      shortlist_profile_ = gathered_profile_.empty() ? NeighborList::Profile{}
+                           : gathered_profile_.scaled(static_cast<double>(shortlist_age_ + 1) / gathered_age_);
+      gather_layers_ = (shortlist_age_ + 1) % layer_interval == 0;
+    }
     // Nothing later in the step reads the clock.
     sys_.time += sys_.dt;
     ++sys_.step;
   }
   if (shortlist_now_ && !rebuild_now_) {
-    // New shortlists need a list that holds every pair within the margin now.
-    drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end);
+    // New shortlists need a list that holds every pair within the margin now. The list's
+    // profile takes a second pass, made only if the first tests fail.
+    clear_layers(t);
+    drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end, nullptr, &layers_[t]);
 #pragma omp barrier
 #pragma omp single
-    rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+    {
+      rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+      list_profile_ = rebuild_now_ ? NeighborList::profile_of(merged_layers(T)) : NeighborList::Profile{};
+    }
+    if (rebuild_now_ && !list_profile_.empty()) {
+      drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end, &list_profile_);
+#pragma omp barrier
+#pragma omp single
+      rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+    }
   }
   if (rebuild_now_) rebuild_neighbors(t, T);
   if (shortlist_now_) shortlist(t, T);

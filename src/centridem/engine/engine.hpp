@@ -59,6 +59,8 @@ class Engine {
   void pair_forces(int t);
   void sum_forces(int t, std::size_t begin, std::size_t end);
   int prepare_team();
+  NeighborList::Layers merged_layers(int T) const;
+  void clear_layers(int t);
   // Builds the neighbour list and the damping coefficients of its pairs; called by every
   // thread t of the team of T.
   void rebuild_neighbors(int t, int T);
@@ -95,6 +97,16 @@ class Engine {
   std::vector<contact::Damping> pair_damping_;  // per list entry
   std::vector<ThreadForces> buffers_;
   std::vector<NeighborList::Drift> drift_;  // per thread: its block's, since the shortlists or the list
+  // Per thread: its block's displacements by layer of height, gathered with its drift every
+  // layer_interval steps. Merged, they make the profile later steps' drifts are measured
+  // against, stretched in proportion to the time since the shortlists (a mean flow's
+  // displacements grow so; and any profile bounds the closing, an older one only less
+  // tightly). This spares a second pass per step, and most of the gathering.
+  static constexpr long layer_interval = 4;
+  std::vector<NeighborList::Layers> layers_;
+  NeighborList::Profile gathered_profile_, shortlist_profile_, list_profile_;
+  long shortlist_age_ = 0, gathered_age_ = 0;  // steps since the shortlists: now, at the gathering
+  bool gather_layers_ = true;
   // m: the shortlists' margin, a quarter of the skin (docs/performance.md, session 7), and the
   // positions at their making.
   double shortlist_margin_;

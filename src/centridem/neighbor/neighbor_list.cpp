@@ -10,52 +10,179 @@ namespace centridem {
 
 namespace {
 
-// One vector loop of reductions (their values do not depend on the order). Called only in
-// this file: clang emits no plain symbol for a function with clones for other files to call.
+// One vector loop of reductions (their values do not depend on the order); with a profile
+// of at least two layers, the same loop also finds the largest |displacement - s(y0)|^2.
+// Called only in this file: clang emits no plain symbol for a function with clones for other
+// files to call.
 CENTRIDEM_VECTOR_CLONES
 NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
                              const double* __restrict y0, const double* __restrict z0, std::size_t begin,
-                             std::size_t end) {
+                             std::size_t end, const NeighborList::Profile* profile) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
   constexpr double inf = NeighborList::Drift::inf;
-  double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+  double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf, offset2 = 0;
+  if (!profile || profile->empty()) {
 #pragma omp simd reduction(max : largest2, hx, hy, hz) reduction(min : lx, ly, lz)
-  for (std::size_t i = begin; i < end; ++i) {
-    const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
-    const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
-    const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
-    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
-    lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
-    hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
+    for (std::size_t i = begin; i < end; ++i) {
+      const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
+      const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
+      const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
+      largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+      lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
+      hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
+    }
+  } else {
+    const NeighborList::Profile& s = *profile;
+    const double* __restrict sx = s.sx.data();
+    const double* __restrict sy = s.sy.data();
+    const double* __restrict sz = s.sz.data();
+    const double below_top = static_cast<double>(s.sx.size() - 2);
+#pragma omp simd reduction(max : largest2, hx, hy, hz, offset2) reduction(min : lx, ly, lz)
+    for (std::size_t i = begin; i < end; ++i) {
+      const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
+      const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
+      const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
+      largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+      lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
+      hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
+      // On the line through the centres of layers l and l + 1, the nearest pair of centres
+      // (beyond the first and the last, the end segments' lines: no steeper slope).
+      const double f = (y0[i] - s.y_lo) * s.inv_width - 0.5;
+      const int l = static_cast<int>(std::min(std::max(f, 0.0), below_top));
+      const double w = f - l;
+      const double ex = dx - (sx[l] + w * (sx[l + 1] - sx[l]));
+      const double ey = dy - (sy[l] + w * (sy[l + 1] - sy[l]));
+      const double ez = dz - (sz[l] + w * (sz[l + 1] - sz[l]));
+      offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
+    }
   }
-  return {largest2, {lx, ly, lz}, {hx, hy, hz}};
+  NeighborList::Drift d;
+  d.largest2 = largest2;
+  d.lo = {lx, ly, lz};
+  d.hi = {hx, hy, hz};
+  if (profile && !profile->empty()) {
+    d.offset2 = offset2;
+    d.lipschitz = profile->lipschitz;
+  }
+  return d;
+}
+
+void add_to_layers(const Particles& p, const Box& box, const double* x0, const double* y0, const double* z0,
+                   std::size_t begin, std::size_t end, NeighborList::Layers& layers) {
+  const Vec3 L = box.length(), half = box.image_half_lengths();
+  const double last = static_cast<double>(layers.sums.size() / 4 - 1);
+  for (std::size_t i = begin; i < end; ++i) {
+    // Truncation of a non-negative value: floor without a call to it.
+    const auto l = static_cast<std::size_t>(std::clamp((y0[i] - layers.y_lo) * layers.inv_width, 0.0, last));
+    double* sum = layers.sums.data() + 4 * l;
+    sum[0] += Box::nearest_wrapped_image(p.x[i] - x0[i], half.x, L.x);
+    sum[1] += Box::nearest_wrapped_image(p.y[i] - y0[i], half.y, L.y);
+    sum[2] += Box::nearest_wrapped_image(p.z[i] - z0[i], half.z, L.z);
+    sum[3] += 1.0;
+  }
 }
 
 }  // namespace
 
+void NeighborList::Layers::clear(double lo, double inv, std::size_t layers) {
+  y_lo = lo;
+  inv_width = inv;
+  sums.assign(4 * layers, 0.0);
+}
+
+void NeighborList::Layers::merge(const Layers& o) {
+  for (std::size_t k = 0; k < sums.size() && k < o.sums.size(); ++k) sums[k] += o.sums[k];
+}
+
+NeighborList::Layers NeighborList::layers_for(const Box& box, double width) {
+  Layers out;
+  const double height = box.length().y;
+  if (box.periodic[1] || !(width > 0) || !std::isfinite(height)) return out;
+  const auto count = static_cast<std::size_t>(std::ceil(height / width));
+  if (count >= 2 && count <= 100000) out.clear(box.lo.y, 1.0 / width, count);
+  return out;
+}
+
+NeighborList::Profile NeighborList::profile_of(const Layers& layers) {
+  Profile s;
+  const std::size_t n = layers.sums.size() / 4;
+  std::vector<std::size_t> filled;
+  for (std::size_t l = 0; l < n; ++l)
+    if (layers.sums[4 * l + 3] > 0) filled.push_back(l);
+  if (n < 2 || filled.empty()) return s;
+  s.y_lo = layers.y_lo;
+  s.inv_width = layers.inv_width;
+  s.sx.resize(n);
+  s.sy.resize(n);
+  s.sz.resize(n);
+  auto mean = [&](std::size_t l, int c) { return layers.sums[4 * l + c] / layers.sums[4 * l + 3]; };
+  // The layers' means; an empty layer gets the value on the line between its filled
+  // neighbours (or the nearest one's beyond the filled ones), which adds no steeper slope.
+  for (std::size_t l = 0; l < n; ++l) {
+    const auto next = std::lower_bound(filled.begin(), filled.end(), l);
+    std::size_t a = 0, b = 0;
+    if (next == filled.end()) a = b = filled.back();
+    else if (*next == l || next == filled.begin()) a = b = *next;
+    else a = *(next - 1), b = *next;
+    const double w = a == b ? 0.0 : static_cast<double>(l - a) / static_cast<double>(b - a);
+    s.sx[l] = mean(a, 0) + w * (mean(b, 0) - mean(a, 0));
+    s.sy[l] = mean(a, 1) + w * (mean(b, 1) - mean(a, 1));
+    s.sz[l] = mean(a, 2) + w * (mean(b, 2) - mean(a, 2));
+  }
+  for (std::size_t l = 0; l + 1 < n; ++l) {
+    const Vec3 step{s.sx[l + 1] - s.sx[l], s.sy[l + 1] - s.sy[l], s.sz[l + 1] - s.sz[l]};
+    s.lipschitz = std::max(s.lipschitz, std::sqrt(norm2(step)) * s.inv_width);
+  }
+  return s;
+}
+
+NeighborList::Profile NeighborList::Profile::scaled(double factor) const {
+  Profile out = *this;
+  for (auto* column : {&out.sx, &out.sy, &out.sz})
+    for (double& v : *column) v *= factor;
+  out.lipschitz *= std::abs(factor);
+  return out;
+}
+
 NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* x0, const double* y0,
-                                              const double* z0, std::size_t begin, std::size_t end) {
-  return drift_of(p, box, x0, y0, z0, begin, end);
+                                              const double* z0, std::size_t begin, std::size_t end,
+                                              const Profile* s, Layers* layers) {
+  const Drift d = drift_of(p, box, x0, y0, z0, begin, end, s);
+  if (layers && !layers->sums.empty()) add_to_layers(p, box, x0, y0, z0, begin, end, *layers);
+  return d;
 }
 
 void NeighborList::Drift::merge(const Drift& o) {
   largest2 = std::max(largest2, o.largest2);
   lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
   hi = {std::max(hi.x, o.hi.x), std::max(hi.y, o.hi.y), std::max(hi.z, o.hi.z)};
+  offset2 = std::max(offset2, o.offset2);
+  lipschitz = std::max(lipschitz, o.lipschitz);
 }
 
-NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end) const {
+NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end,
+                                        const Profile* s, Layers* layers) const {
   constexpr double inf = Drift::inf;
-  if (x0_.size() != p.size()) return {inf, {-inf, -inf, -inf}, {inf, inf, inf}};
-  return drift_of(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end);
+  if (x0_.size() != p.size()) {
+    Drift d;
+    d.largest2 = inf;
+    d.lo = {-inf, -inf, -inf};
+    d.hi = {inf, inf, inf};
+    return d;
+  }
+  return drift_since(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end, s, layers);
 }
 
-bool NeighborList::may_have_closed(const Drift& d, double closing) {
+bool NeighborList::may_have_closed(const Drift& d, double from_gap, double to_gap, double r_max) {
+  const double closing = from_gap - to_gap;
   const double limit2 = 0.25 * closing * closing;
-  return d.largest2 > limit2 && 0.25 * norm2(d.hi - d.lo) > limit2;
+  if (d.largest2 <= limit2 || 0.25 * norm2(d.hi - d.lo) <= limit2) return false;
+  if (!(d.lipschitz < 1.0)) return true;
+  const double room = closing - d.lipschitz * (from_gap + 2.0 * r_max);
+  return !(room > 0 && 4.0 * d.offset2 < room * room);
 }
 
 double NeighborList::cutoff(const Particles& p) const {
@@ -68,6 +195,7 @@ void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
 #pragma omp single
   {
     const double reach = cutoff(p);
+    r_max_ = 0.5 * (reach - skin_);
     const Vec3 L = box.length();
     // A periodic direction needs at least three cells, or the 27-cell stencil would visit
     // the same neighbour cell twice; such small boxes fall back to the all-pairs search.

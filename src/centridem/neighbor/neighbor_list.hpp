@@ -32,29 +32,66 @@ class NeighborList {
     return (j != i) & ((2 * ahead < n) | ((2 * ahead == n) & (i < j)));
   }
 
-  // How far particles have moved since the last build: the largest displacement, and the
-  // range of each component. Found per block of particles, then merged.
+  // A displacement field s(y0) of the height at the reference time (the chute's flow is
+  // sheared in y): piecewise linear between the mean displacements of layers of particles,
+  // with its Lipschitz constant, |s(y) - s(y')| <= lipschitz |y - y'|. Any such field bounds
+  // how far a pair can have closed (may_have_closed); the layers' means make it tight.
+  struct Profile {
+    double y_lo = 0, inv_width = 0;  // layer l is [y_lo + l / inv_width, y_lo + (l + 1) / inv_width)
+    std::vector<double> sx, sy, sz;  // m: s at the layers' centres
+    double lipschitz = 0;
+    bool empty() const { return sx.empty(); }
+    Profile scaled(double factor) const;  // factor s, with its Lipschitz constant
+  };
+  // The sums a drift pass gathers for the next profile: per layer, the displacements' x, y
+  // and z and the particle count (4 numbers per layer).
+  struct Layers {
+    double y_lo = 0, inv_width = 0;
+    std::vector<double> sums;
+    void clear(double lo, double inv_width, std::size_t layers);
+    void merge(const Layers&);
+  };
+  // Layers of width `width` over the box's height, or none if y is periodic.
+  static Layers layers_for(const Box&, double width);
+  static Profile profile_of(const Layers&);
+
+  // How far particles have moved since the last build: the largest displacement, the range of
+  // each component, and the largest offset from a profile's field. Found per block of
+  // particles, then merged.
   struct Drift {
     // m^2: the largest |displacement|^2; m: the least and greatest displacement components
     // (an empty range for no particles). All infinite for a list built for another count.
     static constexpr double inf = std::numeric_limits<double>::infinity();
     double largest2 = 0;
     Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+    // m^2: the largest |displacement - s(y0)|^2, and s's Lipschitz constant (infinite when
+    // no profile was given).
+    double offset2 = 0, lipschitz = inf;
     void merge(const Drift&);
   };
-  Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end) const;
+  // Since the last build; with a profile, also the offsets from it; with layers, also adds
+  // the block's displacements to them (after clearing nothing: the caller clears).
+  Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end, const Profile* = nullptr,
+              Layers* = nullptr) const;
   // The same from any recorded positions (x0, y0, z0) of the particles.
   static Drift drift_since(const Particles&, const Box&, const double* x0, const double* y0, const double* z0,
-                           std::size_t begin, std::size_t end);
-  // Whether some separation may have shrunk by `closing` (m) or more during that drift. It
-  // cannot if no particle has moved closing/2, or if all have moved by a common shift s give
-  // or take less than closing/2: a separation changes by at most |d_i - s| + |d_j - s|. With s
-  // the centre of the displacements' range the second test is half the range's diagonal; it
-  // keeps a list through the sample's mean motion, such as a flow's, the first test does not.
-  static bool may_have_closed(const Drift&, double closing);
+                           std::size_t begin, std::size_t end, const Profile* = nullptr, Layers* = nullptr);
+  // Whether a pair whose gap (separation minus radii) was at least `from_gap` may now have a
+  // gap below `to_gap` (m), for particles of radius at most r_max. A separation changes by at
+  // most |d_i - d_j| <= |d_i - s_i| + |d_j - s_j| + |s_i - s_j| for any displacement field s.
+  // It cannot have closed by c = from_gap - to_gap:
+  // - if no particle has moved c/2 (s = 0);
+  // - if all have moved by a common shift give or take less than c/2 (s constant, the centre
+  //   of the displacements' range): this keeps a list through a sample's mean motion;
+  // - if the offsets from a profile's s are below (c - lipschitz (from_gap + 2 r_max)) / 2:
+  //   the gap g of a pair then shrinks by less than 2 offset + lipschitz (g + r_i + r_j),
+  //   which keeps a list through a sheared flow, whose neighbours change only with the
+  //   strain. The first two tests do not.
+  static bool may_have_closed(const Drift&, double from_gap, double to_gap, double r_max);
   // Whether the list may miss a pair closer than r_i + r_j + margin after that drift
   // (0 <= margin < skin); margin 0: a pair in contact.
-  bool stale(const Drift& d, double margin = 0) const { return may_have_closed(d, skin_ - margin); }
+  bool stale(const Drift& d, double margin = 0) const { return may_have_closed(d, skin_, margin, r_max_); }
+  double largest_radius() const { return r_max_; }  // m, at the last build
   // The particles in cell order (z, y, x of the search grid): neighbours in space become
   // neighbours in memory, which keeps the force loop in cache.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
@@ -87,6 +124,7 @@ class NeighborList {
   void find_partners(const Particles&, const Box&, std::size_t i, std::vector<std::uint32_t>& out) const;
 
   double skin_;
+  double r_max_ = 0;
   std::size_t builds_ = 0;
   std::vector<std::uint32_t> offsets_, partners_, owners_;
   // Scratch of a build: the search grid (none for the all-pairs search of small boxes) and
