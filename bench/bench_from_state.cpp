@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu kernel %s\n",
                   1e9 * seconds / (static_cast<double>(steps) * flowing), engine.neighbors().builds(), engine.shortlists(),
-                  kernel::isa_name(kernel::best_isa()));
+                  kernel::isa_name(engine.kernel_isa()));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_from_state: %s\n", e.what());

@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace centridem {
@@ -311,16 +312,31 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
 // Each thread sums the pair forces of its block of particles (as i) into its own buffer;
 // sum_forces then adds the buffers in thread order: no atomics, and for a given thread
 // count the same bits every run.
+//
+// Each thread also picks its kernel variant by timing: the variants give the same bits, so
+// which one runs shows only in the speed, which depends on the host as much as on the CPU
+// (docs/performance.md, session 8).
 void Engine::pair_forces(int t) {
   const Particles& p = sys_.particles;
   ThreadForces& b = buffers_[t];
   const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping.data()};
   b.reset(p.size());
+  static const std::vector<kernel::Isa> candidates = kernel::tuning_candidates();
+  const bool tuning = candidates.size() == 2 && b.tuned < 2 * ThreadForces::tuning_rounds;
+  const int trial = b.tuned % 2;
+  const kernel::Isa isa = tuning ? candidates[trial] : candidates.size() == 1 ? candidates[0] : b.isa;
+  const auto start = std::chrono::steady_clock::now();
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
   const std::size_t entries = b.owners.size();
   for (std::size_t k = 0; k < entries; k += batch) {
-    kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, entries - k), *b.batch);
-    b.add_batch();
+    kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, entries - k), *b.batch, isa);
+    b.add_batch(isa);
+  }
+  b.isa = isa;
+  if (tuning) {
+    // The best of each: a busy host only ever adds time.
+    b.fastest[trial] = std::min(b.fastest[trial], std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    if (++b.tuned == 2 * ThreadForces::tuning_rounds) b.isa = candidates[b.fastest[1] < b.fastest[0] ? 1 : 0];
   }
 }
 
@@ -388,8 +404,8 @@ std::size_t Engine::contact_count() const {
   return total;
 }
 
-void Engine::ThreadForces::add_batch() {
-  kernel::add_forces(*batch, sums.data());
+void Engine::ThreadForces::add_batch(kernel::Isa variant) {
+  kernel::add_forces(*batch, sums.data(), variant);
   contacts += batch->count;
 }
 

@@ -41,6 +41,8 @@ class Engine {
   const System& system() const { return sys_; }
   const NeighborList& neighbors() const { return neighbors_; }
   std::size_t shortlists() const { return shortlists_; }
+  // The contact kernel's variant the first thread settled on (kernel::tuning_candidates).
+  kernel::Isa kernel_isa() const { return buffers_.empty() ? kernel::best_isa() : buffers_[0].isa; }
 
   // Total force (N) that the flowing particles exert on the base (fixed particles and the
   // walls marked is_base), from the last force computation.
@@ -78,11 +80,17 @@ class Engine {
     // only ones the force loop reads.
     std::vector<std::uint32_t> owners, partners;
     std::vector<contact::Damping> damping;
+    // The kernel's variant, and its tuning: the first 2 x tuning_rounds force computations
+    // alternate between two candidates, and the one with the shorter best time is kept.
+    static constexpr int tuning_rounds = 8;
+    kernel::Isa isa = kernel::best_isa();
+    int tuned = 0;
+    double fastest[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
     void reset(std::size_t n);  // zeroes the sums of the span
-    void add_batch();
+    void add_batch(kernel::Isa);
     // Calls part(lo, hi) for each of the (at most two) ranges where the span meets [begin, end).
     template <class Part>
     void for_each_part(std::size_t n, std::size_t begin, std::size_t end, Part&& part) const {

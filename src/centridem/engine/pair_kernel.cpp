@@ -72,16 +72,16 @@ Isa best_isa() {
       std::fprintf(stderr, "centridem: CENTRIDEM_KERNEL_ISA=%s is not one this build and CPU run (%s ); "
                            "choosing automatically\n", name, known.c_str());
     }
-#if defined(CENTRIDEM_KERNEL_AVX512)
-    // Gathers are ~5x slower where the host has the microcode mitigation of gather data
-    // sampling ("Downfall"); the kernel then runs ~20% faster without them. Where they are
-    // not slowed, they beat the emulation in the kernel (by ~17%, docs/performance.md) even
-    // when the probe finds them about even: hence the margin.
-    if (isas.back() == Isa::avx512_gather && gather_time_ratio_avx512() > 1.5) return Isa::avx512;
-#endif
     return isas.back();
   }();
   return best;
+}
+
+std::vector<Isa> tuning_candidates() {
+  if (std::getenv("CENTRIDEM_KERNEL_ISA")) return {best_isa()};
+  const auto isas = supported_isas();
+  if (isas.back() == Isa::avx512_gather) return {Isa::avx512_gather, Isa::avx512};
+  return {isas.back()};
 }
 
 void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,

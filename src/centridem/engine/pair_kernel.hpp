@@ -42,13 +42,17 @@ struct PairList {
 
 // The instruction sets the kernel is compiled for; avx512_gather is avx512 with the hardware's
 // gathers. Every one gives the same bits (a test compares them), so the choice changes only
-// the speed. The engine uses the best one the CPU runs: the last, unless a probe finds the
-// host's gathers slow (then avx512), or the environment names one: CENTRIDEM_KERNEL_ISA=
-// baseline, avx2, avx512 or avx512-gather.
+// the speed.
 enum class Isa { baseline, avx2, avx512, avx512_gather };
 const char* isa_name(Isa);
-std::vector<Isa> supported_isas();  // by this build and CPU
+std::vector<Isa> supported_isas();  // by this build and CPU, best last
+// The last supported one, or the one the environment names: CENTRIDEM_KERNEL_ISA=baseline,
+// avx2, avx512 or avx512-gather.
 Isa best_isa();
+// The variants the engine times against each other on its first steps, keeping the faster:
+// both AVX-512 ones where the CPU has them (whether the hardware's gathers pay depends on the
+// host), else best_isa() alone.
+std::vector<Isa> tuning_candidates();
 
 // Fills the batch with the list entries [first, first + size) (size <= capacity), finds the
 // contacts among them and evaluates their forces.

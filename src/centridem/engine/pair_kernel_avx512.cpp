@@ -5,18 +5,13 @@
 // - the forces are added to the particles as records, after an 8 x 8 transpose;
 // - in pair_kernel_avx512_gather.cpp, CMakeLists.txt lets GCC use the hardware's gathers
 //   (its generic tuning emulates them with scalar loads, as in this file). Which of the two
-//   is faster depends on the host (pair_kernel.cpp picks by measuring).
+//   is faster depends on the host (the engine picks by timing both, engine.cpp).
 // The target names only instruction sets, so that the contact law's inline functions are
 // inlined into it.
 #include "centridem/engine/pair_kernel_passes.hpp"
 
 #if defined(CENTRIDEM_KERNEL_AVX512)
 #include <immintrin.h>
-
-#include <algorithm>
-#include <chrono>
-#include <cstdint>
-#include <vector>
 
 namespace centridem::kernel {
 
@@ -111,56 +106,6 @@ CENTRIDEM_AVX512_TARGET void evaluate_avx512(const Particles& p, const Box& box,
   passes::separations(p, box, list, first, size, b);
   compact_avx512(b, size);
   passes::contact_forces<true>(p, mat, b);
-}
-
-namespace {
-
-// One pass of the probe below: seconds to sum the table's entries 4 times over, 8 indices at a
-// time into 4 independent sums (so that it times the loads rather than the additions'
-// latency), with the hardware's gather or with 8 loads assembled into a vector.
-template <bool gather>
-CENTRIDEM_AVX512_TARGET double probe_pass(const double* table, const std::int32_t* index, std::size_t n, double& sink) {
-  const auto start = std::chrono::steady_clock::now();
-  __m512d s[4] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
-  for (int sweep = 0; sweep < 4; ++sweep)
-    for (std::size_t k = 0; k < n; k += 32)
-      for (int a = 0; a < 4; ++a) {
-        const std::int32_t* i = index + k + 8 * a;
-        const __m512d v =
-            gather ? _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff,
-                                              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i)), table, 8)
-                   : _mm512_set_pd(table[i[7]], table[i[6]], table[i[5]], table[i[4]], table[i[3]], table[i[2]],
-                                   table[i[1]], table[i[0]]);
-        s[a] = _mm512_add_pd(s[a], v);
-      }
-  alignas(64) double total[8];  // (GCC 12 warns spuriously inside _mm512_reduce_add_pd and the unmasked gather)
-  _mm512_store_pd(total, _mm512_add_pd(_mm512_add_pd(s[0], s[1]), _mm512_add_pd(s[2], s[3])));
-  for (double v : total) sink += v;
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
-
-// The probe reads a 128 kB table (in L2, as the particles' columns mostly are) through a fixed
-// scramble of indices. Its length and rounds keep it near 1 ms.
-double gather_time_ratio_avx512() {
-  constexpr std::size_t n = std::size_t{1} << 14;
-  std::vector<double> table(n);
-  std::vector<std::int32_t> index(n);
-  std::uint32_t state = 12345;
-  for (std::size_t k = 0; k < n; ++k) {
-    table[k] = 1.0 + 1e-6 * static_cast<double>(k);
-    state = state * 1664525u + 1013904223u;  // a linear congruential scramble
-    index[k] = static_cast<std::int32_t>(state >> 18);  // 14 bits: an index into the table
-  }
-  double sink = 0.0, best_gathered = 1e30, best_one_by_one = 1e30;
-  for (int round = 0; round < 5; ++round) {  // alternated, best of each: a busy host only adds time
-    best_gathered = std::min(best_gathered, probe_pass<true>(table.data(), index.data(), n, sink));
-    best_one_by_one = std::min(best_one_by_one, probe_pass<false>(table.data(), index.data(), n, sink));
-  }
-  volatile double keep = sink;  // the sums must be computed
-  (void)keep;
-  return best_gathered / best_one_by_one;
 }
 
 }  // namespace centridem::kernel

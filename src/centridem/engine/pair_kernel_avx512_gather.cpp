@@ -1,8 +1,9 @@
 // The kernel's AVX-512 variant with the hardware's gathers: CMakeLists.txt compiles this file
 // with GCC tuning that lets the separations pass gather the particles' positions and radii
 // (GCC's generic tuning emulates gathers by scalar loads, as pair_kernel_avx512.cpp does).
-// On most hosts that is the faster variant; where gathers are slow, pair_kernel.cpp picks the
-// other one. Both give the same bits.
+// On most hosts that is the faster variant, but not where the microcode mitigation of
+// "Downfall" (gather data sampling) makes gathers several times slower; the engine times both
+// and keeps the faster (engine.cpp). Both give the same bits.
 #include "centridem/engine/pair_kernel_passes.hpp"
 
 #if defined(CENTRIDEM_KERNEL_AVX512)

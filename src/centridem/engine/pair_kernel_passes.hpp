@@ -21,10 +21,6 @@ void evaluate_avx512_gather(const Particles&, const Box&, const contact::Materia
                             std::size_t first, std::size_t size, ContactBatch&);
 void compact_avx512(ContactBatch&, std::size_t size);
 void add_forces_avx512(const ContactBatch&, double* sums);
-// Time of 8-wide AVX-512 gathers over that of the same loads done one by one and assembled
-// into a vector (best of a few short rounds): above 1 where the host makes gathers slow, as
-// the microcode mitigation of "Downfall" (gather data sampling) does.
-double gather_time_ratio_avx512();
 }
 #endif
 

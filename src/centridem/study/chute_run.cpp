@@ -583,7 +583,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   const double particle_steps = static_cast<double>(s.step - first_step) * static_cast<double>(r.flowing_particles);
   r.particle_steps_per_second = particle_steps / r.wall_time;
   r.loop_particle_steps_per_second = r.loop_time > 0 ? particle_steps / r.loop_time : 0.0;
-  r.kernel_isa = kernel::isa_name(kernel::best_isa());
+  r.kernel_isa = kernel::isa_name(engine.kernel_isa());
   return r;
 }
 
