@@ -82,11 +82,12 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
   visit_touching_wall(sys, w, i, gap, visit);
 }
 
-// Whether plane wall w may touch a free particle of [begin, end): one vector loop (a minimum,
-// whose value does not depend on the order), so that the scalar test, which finds the rare
-// contacts, runs only on the few chunks of particles next to a wall.
+// The least clearance (gap - radius, m, at most 1 m) between plane wall w and the free
+// particles of [begin, end); negative if one touches. One vector loop (a minimum, whose value
+// does not depend on the order), so that the scalar test, which finds the rare contacts, runs
+// only on the few chunks of particles next to a wall.
 CENTRIDEM_VECTOR_CLONES
-bool any_near_wall(const Particles& p, const PlaneWall& w, std::size_t begin, std::size_t end) {
+double wall_clearance(const Particles& p, const PlaneWall& w, std::size_t begin, std::size_t end) {
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
@@ -99,7 +100,7 @@ bool any_near_wall(const Particles& p, const PlaneWall& w, std::size_t begin, st
     const double gap = (x[i] - o.x) * n.x + (y[i] - o.y) * n.y + (z[i] - o.z) * n.z;
     closest = std::min(closest, fixed[i] ? 1.0 : gap - radius[i]);
   }
-  return closest < 0.0;
+  return closest;
 }
 
 }  // namespace
@@ -171,6 +172,7 @@ void Engine::shortlist(int t, int T) {
     shortlist_y_.resize(p.size());
     shortlist_z_.resize(p.size());
     // Their displacements start again from zero.
+    moved_since_shortlist_ = 0.0;
     shortlist_profile_ = gathered_profile_ = {};
     shortlist_age_ = 0;
     gather_layers_ = true;
@@ -197,6 +199,8 @@ void Engine::shortlist(int t, int T) {
   mine.owners.resize(kept);
   mine.partners.resize(kept);
   mine.damping.resize(kept);
+  mine.wall_clearance.resize(sys_.walls.size());
+  for (std::size_t k = 0; k < sys_.walls.size(); ++k) mine.wall_clearance[k] = wall_clearance(p, sys_.walls[k], b.begin, b.end);
   std::copy(p.x.begin() + b.begin, p.x.begin() + b.end, shortlist_x_.begin() + b.begin);
   std::copy(p.y.begin() + b.begin, p.y.begin() + b.end, shortlist_y_.begin() + b.begin);
   std::copy(p.z.begin() + b.begin, p.z.begin() + b.end, shortlist_z_.begin() + b.begin);
@@ -267,8 +271,9 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
-    shortlist_now_ = rebuild_now_ ||
-                     NeighborList::may_have_closed(merged_drift(), shortlist_margin_, 0, neighbors_.largest_radius());
+    const NeighborList::Drift drift = merged_drift();
+    shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(drift, shortlist_margin_, 0, neighbors_.largest_radius());
+    moved_since_shortlist_ = shortlisted ? std::sqrt(drift.largest2) : NeighborList::Drift::inf;
     ++shortlist_age_;  // the steps of motion the drift just found
     if (shortlisted && !shortlist_now_) {
       if (gather_layers_) {
@@ -373,11 +378,15 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
     for (double* f : sums) f[i] = 0.0;
   }
   constexpr std::size_t chunk = 256;
-  for (const PlaneWall& w : sys_.walls) {
+  for (std::size_t k = 0; k < sys_.walls.size(); ++k) {
+    const PlaneWall& w = sys_.walls[k];
+    // No particle of the block can reach the wall if none has moved its clearance at the
+    // shortlists' making.
+    if (k < mine.wall_clearance.size() && mine.wall_clearance[k] > moved_since_shortlist_) continue;
     Vec3 on_wall{};
     for (std::size_t first = begin; first < end; first += chunk) {
       const std::size_t last = std::min(end, first + chunk);
-      if (!any_near_wall(p, w, first, last)) continue;
+      if (wall_clearance(p, w, first, last) >= 0.0) continue;
       for (std::size_t i = first; i < last; ++i) {
         visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
           p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;

@@ -86,6 +86,8 @@ class Engine {
     kernel::Isa isa = kernel::best_isa();
     int tuned = 0;
     double fastest[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    // m: per wall, the least clearance of this block's free particles at the shortlists' making.
+    std::vector<double> wall_clearance;
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
@@ -114,6 +116,7 @@ class Engine {
   std::vector<NeighborList::Layers> layers_;
   NeighborList::Profile gathered_profile_, shortlist_profile_, list_profile_;
   long shortlist_age_ = 0, gathered_age_ = 0;  // steps since the shortlists: now, at the gathering
+  double moved_since_shortlist_ = NeighborList::Drift::inf;  // m: the largest displacement since then
   bool gather_layers_ = true;
   // m: the shortlists' margin, a quarter of the skin (docs/performance.md, session 7), and the
   // positions at their making.
