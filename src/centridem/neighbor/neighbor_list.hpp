@@ -1,8 +1,9 @@
 #pragma once
 // Verlet neighbour list built from a cell grid: a half list (each pair once, under the
-// particle that owns it) of all pairs closer than r_i + r_j + skin, valid until some particle
-// has moved more than half the skin since the build. Pairs of two fixed particles are left
-// out: they never interact.
+// particle that owns it) of all pairs closer than r_i + r_j + skin, valid until the
+// displacements since the build could have closed a gap of the skin (may_have_closed: by
+// the largest displacement, by the spread about a common shift, or by the offsets from a
+// sheared profile). Pairs of two fixed particles are left out: they never interact.
 #include <array>
 #include <cstddef>
 #include <cstdint>
