@@ -70,6 +70,19 @@ std::set<std::pair<std::size_t, std::size_t>> engine_contacts(const Engine& e) {
   return out;
 }
 
+// Runs the engine in blocks of 100 steps, checking after each that it finds exactly the
+// contacts an all-pairs search finds, and that its force loop counted them all (walls
+// included); adds the contacts checked to `checks`.
+void expect_every_contact(Engine& engine, const System& s, int blocks, std::size_t& checks) {
+  for (int block = 0; block < blocks; ++block) {
+    engine.run(100);
+    const auto expected = brute_force_contacts(s);
+    ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
+    ASSERT_EQ(engine.contact_count(), engine.contacts().size()) << "the shortlists missed a contact, block " << block;
+    checks += expected.size();
+  }
+}
+
 // Forces and torques (fx, fy, fz, tx, ty, tz per particle) from contact::pair_force over all
 // pairs in order (each owner i, then its partners j in increasing order), the plain way, then
 // the walls; fixed particles get none.
@@ -257,13 +270,8 @@ TEST(NeighborList, CommonMotionKeepsTheListAndFindsEveryContact) {
   Engine engine(s, 0.1 * diameter);
   const std::size_t first_builds = engine.neighbors().builds();
   std::size_t checks = 0;
-  for (int block = 0; block < 10; ++block) {
-    engine.run(100);
-    const auto expected = brute_force_contacts(s);
-    ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
-    ASSERT_EQ(engine.contact_count(), expected.size()) << "the force loop's shortlists missed a contact, block " << block;
-    checks += expected.size();
-  }
+  expect_every_contact(engine, s, 10, checks);
+  if (HasFatalFailure()) return;
   EXPECT_GT(checks, 5000u);
   // 1000 steps of 2 m/s: 0.4 mm, 4 diameters. Two rebuilds are the reorders at steps 500 and 1000.
   EXPECT_LT(engine.neighbors().builds() - first_builds, 8u);
@@ -348,13 +356,8 @@ TEST(NeighborList, ShearedCrystalKeepsTheListAndFindsEveryContact) {
   Engine engine(s, 0.1 * diameter);
   const std::size_t first_builds = engine.neighbors().builds();
   std::size_t checks = 0;
-  for (int block = 0; block < 20; ++block) {
-    engine.run(100);
-    const auto expected = brute_force_contacts(s);
-    ASSERT_EQ(engine_contacts(engine), expected) << "block " << block;
-    ASSERT_EQ(engine.contact_count(), engine.contacts().size()) << "the shortlists missed a contact, block " << block;
-    checks += expected.size();
-  }
+  expect_every_contact(engine, s, 20, checks);
+  if (HasFatalFailure()) return;
   EXPECT_GT(checks, 5000u);
   // 17 builds (4 of them the reorders); 40 with the profile test disabled.
   EXPECT_LT(engine.neighbors().builds() - first_builds, 26u);
@@ -365,14 +368,9 @@ TEST(NeighborList, SameContactsAsBruteForceAfterManyRebuilds) {
     System s = random_packing(seed, false, 300);
     Engine engine(s, 0.1 * diameter);
     std::size_t checks = 0;
-    for (int block = 0; block < 20; ++block) {
-      engine.run(100);
-      const auto expected = brute_force_contacts(s);
-      ASSERT_EQ(engine_contacts(engine), expected) << "seed " << seed << " block " << block;
-      // The force loop reads only the shortlists; it counts the walls' contacts too.
-      ASSERT_EQ(engine.contact_count(), engine.contacts().size()) << "seed " << seed << " block " << block;
-      checks += expected.size();
-    }
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    expect_every_contact(engine, s, 20, checks);
+    if (HasFatalFailure()) return;
     EXPECT_GT(engine.neighbors().builds(), 5u) << "the test must cross many rebuilds";
     EXPECT_GT(engine.shortlists(), 2 * engine.neighbors().builds()) << "and many more shortlists";
     EXPECT_GT(checks, 1000u);

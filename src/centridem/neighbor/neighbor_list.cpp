@@ -10,63 +10,58 @@ namespace centridem {
 
 namespace {
 
-// One vector loop of reductions (their values do not depend on the order); with a profile
-// of at least two layers, the same loop also finds the largest |displacement - s(y0)|^2.
-// Called only in this file: clang emits no plain symbol for a function with clones for other
-// files to call.
+// The zero field: a drift without a profile is measured against it, so that one loop serves.
+const NeighborList::Profile& zero_profile() {
+  static const NeighborList::Profile zero = [] {
+    NeighborList::Profile s;
+    s.sx = s.sy = s.sz = {0.0, 0.0};
+    return s;
+  }();
+  return zero;
+}
+
+// One vector loop of reductions (their values do not depend on the order): the displacements'
+// largest size and range, and the largest |displacement - s(y0)|^2 for a profile s of at
+// least two layers. Called only in this file: clang emits no plain symbol for a function with
+// clones for other files to call.
 CENTRIDEM_VECTOR_CLONES
 NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
                              const double* __restrict y0, const double* __restrict z0, std::size_t begin,
-                             std::size_t end, const NeighborList::Profile* profile) {
+                             std::size_t end, const NeighborList::Profile& s) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
+  const double* __restrict sx = s.sx.data();
+  const double* __restrict sy = s.sy.data();
+  const double* __restrict sz = s.sz.data();
+  const double below_top = static_cast<double>(s.sx.size() - 2);
   constexpr double inf = NeighborList::Drift::inf;
   double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf, offset2 = 0;
-  if (!profile || profile->empty()) {
-#pragma omp simd reduction(max : largest2, hx, hy, hz) reduction(min : lx, ly, lz)
-    for (std::size_t i = begin; i < end; ++i) {
-      const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
-      const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
-      const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
-      largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
-      lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
-      hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
-    }
-  } else {
-    const NeighborList::Profile& s = *profile;
-    const double* __restrict sx = s.sx.data();
-    const double* __restrict sy = s.sy.data();
-    const double* __restrict sz = s.sz.data();
-    const double below_top = static_cast<double>(s.sx.size() - 2);
 #pragma omp simd reduction(max : largest2, hx, hy, hz, offset2) reduction(min : lx, ly, lz)
-    for (std::size_t i = begin; i < end; ++i) {
-      const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
-      const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
-      const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
-      largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
-      lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
-      hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
-      // On the line through the centres of layers l and l + 1, the nearest pair of centres
-      // (beyond the first and the last, the end segments' lines: no steeper slope).
-      const double f = (y0[i] - s.y_lo) * s.inv_width - 0.5;
-      const int l = static_cast<int>(std::min(std::max(f, 0.0), below_top));
-      const double w = f - l;
-      const double ex = dx - (sx[l] + w * (sx[l + 1] - sx[l]));
-      const double ey = dy - (sy[l] + w * (sy[l + 1] - sy[l]));
-      const double ez = dz - (sz[l] + w * (sz[l + 1] - sz[l]));
-      offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
-    }
+  for (std::size_t i = begin; i < end; ++i) {
+    const double dx = Box::nearest_wrapped_image(x[i] - x0[i], half.x, L.x);
+    const double dy = Box::nearest_wrapped_image(y[i] - y0[i], half.y, L.y);
+    const double dz = Box::nearest_wrapped_image(z[i] - z0[i], half.z, L.z);
+    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
+    hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
+    // On the line through the centres of layers l and l + 1, the nearest pair of centres
+    // (beyond the first and the last, the end segments' lines: no steeper slope).
+    const double f = (y0[i] - s.y_lo) * s.inv_width - 0.5;
+    const int l = static_cast<int>(std::min(std::max(f, 0.0), below_top));
+    const double w = f - l;
+    const double ex = dx - (sx[l] + w * (sx[l + 1] - sx[l]));
+    const double ey = dy - (sy[l] + w * (sy[l + 1] - sy[l]));
+    const double ez = dz - (sz[l] + w * (sz[l + 1] - sz[l]));
+    offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
   }
   NeighborList::Drift d;
   d.largest2 = largest2;
   d.lo = {lx, ly, lz};
   d.hi = {hx, hy, hz};
-  if (profile && !profile->empty()) {
-    d.offset2 = offset2;
-    d.lipschitz = profile->lipschitz;
-  }
+  d.offset2 = offset2;
+  d.lipschitz = s.lipschitz;
   return d;
 }
 
@@ -150,7 +145,11 @@ NeighborList::Profile NeighborList::Profile::scaled(double factor) const {
 NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* x0, const double* y0,
                                               const double* z0, std::size_t begin, std::size_t end,
                                               const Profile* s, Layers* layers) {
-  const Drift d = drift_of(p, box, x0, y0, z0, begin, end, s);
+  Drift d = drift_of(p, box, x0, y0, z0, begin, end, s && !s->empty() ? *s : zero_profile());
+  if (!s || s->empty()) {  // no profile, no third test
+    d.offset2 = 0;
+    d.lipschitz = Drift::inf;
+  }
   if (layers && !layers->sums.empty()) add_to_layers(p, box, x0, y0, z0, begin, end, *layers);
   return d;
 }
