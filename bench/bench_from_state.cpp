@@ -10,7 +10,9 @@
 // the paper sweep's packing) gives H0, on which the field depends. Each repeat starts from a
 // copy of the state and prints one line:
 //   ns_per_particle_step VALUE builds LIST_BUILDS shortlists SHORTLISTS kernel ISA
-// (wall time of Engine::run over the flowing particles). To compare two builds, run them in
+//   list_pairs P shortlisted S contacts C
+// (wall time of Engine::run over the flowing particles; P, S and C per flowing particle at
+// the end, each pair counted once). To compare two builds, run them in
 // turn, several times each: a shared host's speed can drift by +-20% over minutes.
 #include <chrono>
 #include <cstdio>
@@ -51,9 +53,11 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       engine.run(steps);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu kernel %s\n",
+      std::printf("ns_per_particle_step %.2f builds %zu shortlists %zu kernel %s list_pairs %.2f shortlisted %.2f contacts %.2f\n",
                   1e9 * seconds / (static_cast<double>(steps) * flowing), engine.neighbors().builds(), engine.shortlists(),
-                  kernel::isa_name(engine.kernel_isa()));
+                  kernel::isa_name(engine.kernel_isa()), static_cast<double>(engine.neighbors().pair_count()) / flowing,
+                  static_cast<double>(engine.shortlist_entries()) / flowing,
+                  static_cast<double>(engine.contact_count()) / flowing);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_from_state: %s\n", e.what());

@@ -305,7 +305,8 @@ TEST(NeighborList, ShearProfileBoundsEveryPairsClosing) {
       p.set_position(i, box.wrap({x0[i] + sx + jiggle * unit(rng), y0[i] + jiggle * unit(rng),
                                   z0[i] + sz + jiggle * unit(rng)}));
     }
-    NeighborList::Layers layers = NeighborList::layers_for(box, 2 * r_max + from_gap);
+    NeighborList::Layers layers;
+    layers.reset(box, 2 * r_max + from_gap);
     ASSERT_GE(layers.sums.size(), 8u);
     NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), nullptr, &layers);
     const NeighborList::Profile profile = NeighborList::profile_of(layers);

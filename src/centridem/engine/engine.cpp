@@ -125,9 +125,7 @@ int Engine::prepare_team() {
 // Layers one list reach thick: thinner ones would resolve no finer a profile, whose pairs
 // are within a reach of each other.
 void Engine::clear_layers(int t) {
-  const NeighborList::Layers shape =
-      NeighborList::layers_for(sys_.box, 2.0 * neighbors_.largest_radius() + neighbors_.skin());
-  layers_[t].clear(shape.y_lo, shape.inv_width, shape.sums.size() / 4);
+  layers_[t].reset(sys_.box, 2.0 * neighbors_.largest_radius() + neighbors_.skin());
 }
 
 NeighborList::Layers Engine::merged_layers(int T) const {
@@ -225,6 +223,12 @@ void Engine::reorder() {
 }
 
 void Engine::step() { run(1); }
+
+std::size_t Engine::shortlist_entries() const {
+  std::size_t entries = 0;
+  for (int t = 0; t < team_; ++t) entries += buffers_[t].owners.size();
+  return entries;
+}
 
 // One parallel region for the whole run: the threads part only at the barriers a step needs
 // (before the neighbour update, which reads every position, and between the pair forces and
@@ -354,20 +358,33 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   const std::size_t n = p.size();
   ThreadForces& mine = buffers_[t];
   double* const sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
-  for (int c = 0; c < 6; ++c) {
-    double* __restrict out = sums[c];
-    // 0.0 + f, not f: a buffer that adds exact zeros then changes no bit, not even a zero's
-    // sign, so which buffers are read (their spans follow the list, whose builds depend on the
-    // run's history) does not show in the result.
-    const double* __restrict own = mine.sums.data() + c;
-    for (std::size_t i = begin; i < end; ++i) out[i] = 0.0 + own[6 * i];
-    for (int b = 0; b < team_; ++b) {
-      if (b == t) continue;
-      const double* __restrict more = buffers_[b].sums.data() + c;
-      buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i) out[i] += more[6 * i];
-      });
-    }
+  double* __restrict fx = sums[0];
+  double* __restrict fy = sums[1];
+  double* __restrict fz = sums[2];
+  double* __restrict tx = sums[3];
+  double* __restrict ty = sums[4];
+  double* __restrict tz = sums[5];
+  // One pass per buffer, reading each particle's six sums together: a pass per component
+  // would read every cache line of the buffer six times.
+  // 0.0 + f, not f: a buffer that adds exact zeros then changes no bit, not even a zero's
+  // sign, so which buffers are read (their spans follow the list, whose builds depend on the
+  // run's history) does not show in the result.
+  const double* __restrict own = mine.sums.data();
+  for (std::size_t i = begin; i < end; ++i) {
+    const double* f = own + 6 * i;
+    fx[i] = 0.0 + f[0]; fy[i] = 0.0 + f[1]; fz[i] = 0.0 + f[2];
+    tx[i] = 0.0 + f[3]; ty[i] = 0.0 + f[4]; tz[i] = 0.0 + f[5];
+  }
+  for (int b = 0; b < team_; ++b) {
+    if (b == t) continue;
+    const double* __restrict more = buffers_[b].sums.data();
+    buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double* f = more + 6 * i;
+        fx[i] += f[0]; fy[i] += f[1]; fz[i] += f[2];
+        tx[i] += f[3]; ty[i] += f[4]; tz[i] += f[5];
+      }
+    });
   }
   // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
   // since fixed particles never move and their entries would only mislead.

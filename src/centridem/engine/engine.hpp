@@ -41,6 +41,7 @@ class Engine {
   const System& system() const { return sys_; }
   const NeighborList& neighbors() const { return neighbors_; }
   std::size_t shortlists() const { return shortlists_; }
+  std::size_t shortlist_entries() const;  // the entries the force loop reads, all threads
   // The contact kernel's variant the first thread settled on (kernel::tuning_candidates).
   kernel::Isa kernel_isa() const { return buffers_.empty() ? kernel::best_isa() : buffers_[0].isa; }
 

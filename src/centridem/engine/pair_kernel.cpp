@@ -11,16 +11,9 @@ namespace centridem::kernel {
 
 namespace {
 
-// One variant per instruction set; the AVX-512 one is in pair_kernel_avx512.cpp. No variant
-// fuses multiply-adds (-ffp-contract=off), so all give the same bits.
-#if defined(__x86_64__)
-#define CENTRIDEM_KERNEL_AVX2 1
-__attribute__((target("avx2"))) void evaluate_avx2(const Particles& p, const Box& box, const contact::Material& mat,
-                                                   const PairList& list, std::size_t first, std::size_t size,
-                                                   ContactBatch& b) {
-  passes::evaluate(p, box, mat, list, first, size, b);
-}
-#endif
+// One variant per instruction set; the AVX2 one is in pair_kernel_avx2.cpp, the AVX-512 ones
+// in pair_kernel_avx512.cpp. No variant fuses multiply-adds (-ffp-contract=off), so all give
+// the same bits.
 void evaluate_baseline(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
                        std::size_t first, std::size_t size, ContactBatch& b) {
   passes::evaluate(p, box, mat, list, first, size, b);
@@ -101,6 +94,9 @@ void evaluate_batch(const Particles& p, const Box& box, const contact::Material&
 void add_forces(const ContactBatch& b, double* sums, [[maybe_unused]] Isa isa) {
 #if defined(CENTRIDEM_KERNEL_AVX512)
   if (isa == Isa::avx512 || isa == Isa::avx512_gather) return add_forces_avx512(b, sums);
+#endif
+#if defined(CENTRIDEM_KERNEL_AVX2)
+  if (isa == Isa::avx2) return add_forces_avx2(b, sums);
 #endif
   passes::add_forces(b, 0, sums);
 }

@@ -1,12 +1,24 @@
 #pragma once
 // The kernel's passes, included by the files that compile them for each instruction set
-// (pair_kernel.cpp, pair_kernel_avx512.cpp). Always inlined, so that each variant's copy is
+// (pair_kernel.cpp, pair_kernel_avx2.cpp, pair_kernel_avx512.cpp). Always inlined, so that each variant's copy is
 // compiled for its own instruction set; inline functions called from here must be
 // inlinable into every variant, which for GCC means a target that only adds instruction
 // sets to the default one.
 #include <cmath>
 
 #include "centridem/engine/pair_kernel.hpp"
+
+#if defined(__x86_64__)
+#define CENTRIDEM_KERNEL_AVX2 1
+#define CENTRIDEM_AVX2_TARGET __attribute__((target("avx2")))
+namespace centridem::kernel {
+// pair_kernel_avx2.cpp.
+void evaluate_avx2(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
+                   std::size_t size, ContactBatch&);
+void compact_avx2(ContactBatch&, std::size_t size);
+void add_forces_avx2(const ContactBatch&, double* sums);
+}  // namespace centridem::kernel
+#endif
 
 // GCC only: clang takes no gather tuning (CMakeLists.txt) and has AVX2 as its best.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)

@@ -82,23 +82,18 @@ void add_to_layers(const Particles& p, const Box& box, const double* x0, const d
 
 }  // namespace
 
-void NeighborList::Layers::clear(double lo, double inv, std::size_t layers) {
-  y_lo = lo;
-  inv_width = inv;
-  sums.assign(4 * layers, 0.0);
+void NeighborList::Layers::reset(const Box& box, double width) {
+  const double height = box.length().y;
+  const bool layered = !box.periodic[1] && width > 0 && std::isfinite(height);
+  const auto count = layered ? static_cast<std::size_t>(std::ceil(height / width)) : 0;
+  const bool usable = count >= 2 && count <= 100000;
+  y_lo = usable ? box.lo.y : 0.0;
+  inv_width = usable ? 1.0 / width : 0.0;
+  sums.assign(usable ? 4 * count : 0, 0.0);
 }
 
 void NeighborList::Layers::merge(const Layers& o) {
   for (std::size_t k = 0; k < sums.size() && k < o.sums.size(); ++k) sums[k] += o.sums[k];
-}
-
-NeighborList::Layers NeighborList::layers_for(const Box& box, double width) {
-  Layers out;
-  const double height = box.length().y;
-  if (box.periodic[1] || !(width > 0) || !std::isfinite(height)) return out;
-  const auto count = static_cast<std::size_t>(std::ceil(height / width));
-  if (count >= 2 && count <= 100000) out.clear(box.lo.y, 1.0 / width, count);
-  return out;
 }
 
 NeighborList::Profile NeighborList::profile_of(const Layers& layers) {

@@ -49,11 +49,11 @@ class NeighborList {
   struct Layers {
     double y_lo = 0, inv_width = 0;
     std::vector<double> sums;
-    void clear(double lo, double inv_width, std::size_t layers);
+    // Zero sums for layers of width `width` (m) over the box's height, or none if y is
+    // periodic; reuses the storage, so a drift pass that gathers allocates nothing.
+    void reset(const Box&, double width);
     void merge(const Layers&);
   };
-  // Layers of width `width` over the box's height, or none if y is periodic.
-  static Layers layers_for(const Box&, double width);
   static Profile profile_of(const Layers&);
 
   // How far particles have moved since the last build: the largest displacement, the range of
