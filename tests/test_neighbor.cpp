@@ -161,7 +161,9 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
   for (std::size_t k = 0; k < nl.owners().size(); ++k)
     damping.push_back(
         contact::damping(contact::reduced_mass(p.inv_mass[nl.owners()[k]], p.inv_mass[nl.partners()[k]]), s.material));
-  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping.data()};
+  std::vector<kernel::Sphere> spheres(p.size());
+  kernel::place_spheres(p, 0, p.size(), spheres.data());
+  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping.data(), spheres.data()};
   const std::vector<kernel::Isa> isas = kernel::supported_isas();
   ASSERT_EQ(isas.front(), kernel::Isa::baseline);
   std::cout << "instruction sets compared:";

@@ -205,6 +205,7 @@ void Engine::shortlist(int t, int T) {
 }
 
 void Engine::refresh() {
+  place_all_spheres();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     rebuild_neighbors(t, T);
@@ -216,8 +217,14 @@ void Engine::refresh() {
   });
 }
 
+void Engine::place_all_spheres() {
+  spheres_.resize(sys_.particles.size());
+  kernel::place_spheres(sys_.particles, 0, sys_.particles.size(), spheres_.data());
+}
+
 void Engine::reorder() {
   sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
+  place_all_spheres();
   rebuild_neighbors(0, 1);
   shortlist(0, 1);
 }
@@ -234,6 +241,9 @@ std::size_t Engine::shortlist_entries() const {
 // (before the neighbour update, which reads every position, and between the pair forces and
 // their sums); everything else a thread does touches only its own block of particles.
 void Engine::run(long long steps) {
+  // Each step places its particles' spheres as it moves them; particles added since the last
+  // step only need the room.
+  spheres_.resize(sys_.particles.size());
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     for (long long s = 0; s < steps; ++s) advance(t, T, s > 0);
@@ -254,6 +264,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
+  kernel::place_spheres(p, b.begin, b.end, spheres_.data());
   const bool shortlisted = shortlist_x_.size() == p.size();
   if (shortlisted) {
     if (gather_layers_) clear_layers(t);
@@ -273,7 +284,10 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
     // when the list was last built) keeps a resumed run on the same bits.
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
-    if (reorder_now) p.permute(neighbors_.spatial_order(p, sys_.box));
+    if (reorder_now) {
+      p.permute(neighbors_.spatial_order(p, sys_.box));
+      place_all_spheres();
+    }
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
     const NeighborList::Drift drift = merged_drift();
     shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(drift, shortlist_margin_, 0, neighbors_.largest_radius());
@@ -328,7 +342,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
 void Engine::pair_forces(int t) {
   const Particles& p = sys_.particles;
   ThreadForces& b = buffers_[t];
-  const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping.data()};
+  const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping.data(), spheres_.data()};
   b.reset(p.size());
   static const std::vector<kernel::Isa> candidates = kernel::tuning_candidates();
   const bool tuning = candidates.size() == 2 && b.tuned < 2 * ThreadForces::tuning_rounds;

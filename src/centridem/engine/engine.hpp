@@ -67,6 +67,7 @@ class Engine {
   // Builds the neighbour list and the damping coefficients of its pairs; called by every
   // thread t of the team of T.
   void rebuild_neighbors(int t, int T);
+  void place_all_spheres();  // spheres_ anew for every particle
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
@@ -106,6 +107,9 @@ class Engine {
   System& sys_;
   NeighborList neighbors_;
   std::vector<contact::Damping> pair_damping_;  // per list entry
+  // Every particle's centre and radius at the current positions, as the kernel reads them:
+  // each thread places its block after moving it, and a reordering places them all.
+  std::vector<kernel::Sphere> spheres_;
   std::vector<ThreadForces> buffers_;
   std::vector<NeighborList::Drift> drift_;  // per thread: its block's, since the shortlists or the list
   // Per thread: its block's displacements by layer of height, gathered with its drift every

@@ -77,6 +77,10 @@ std::vector<Isa> tuning_candidates() {
   return {isas.back()};
 }
 
+void place_spheres(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {
+  for (std::size_t i = begin; i < end; ++i) spheres[i] = {p.x[i], p.y[i], p.z[i], p.radius[i]};
+}
+
 void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
                     std::size_t first, std::size_t size, ContactBatch& b, Isa isa) {
   switch (isa) {

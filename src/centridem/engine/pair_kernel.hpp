@@ -32,12 +32,22 @@ struct ContactBatch {
   alignas(64) double tjx[capacity], tjy[capacity], tjz[capacity];
 };
 
+// A particle's centre (m) and radius (m) side by side, as the separations pass reads them:
+// one aligned load per particle instead of one from each of four arrays.
+struct alignas(32) Sphere {
+  double x, y, z, radius;
+};
+// spheres[i] for the particles [begin, end), from their current positions.
+void place_spheres(const Particles&, std::size_t begin, std::size_t end, Sphere* spheres);
+
 // The neighbour list as the kernel reads it: entry k is the pair (owners[k], partners[k])
-// with damping coefficients damping[k].
+// with damping coefficients damping[k]; spheres holds every particle's place_spheres record
+// at the current positions.
 struct PairList {
   const std::uint32_t* owners;
   const std::uint32_t* partners;
   const contact::Damping* damping;
+  const Sphere* spheres;
 };
 
 // The instruction sets the kernel is compiled for; avx512_gather is avx512 with the hardware's

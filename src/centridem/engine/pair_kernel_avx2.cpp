@@ -1,12 +1,14 @@
 // The kernel's AVX2 variant: 4 pairs per instruction. Like the AVX-512 variants
 // (pair_kernel_avx512.cpp), it compacts the contacts to the front of the batch, so that the
 // contact law reads its inputs in order instead of through b.entry, and adds the forces to
-// the particles as records after a transpose. AVX2 has no compress instruction: a table of
-// the 16 permutations that move a block of 4 entries' chosen lanes to its front does it.
+// the particles as records after a transpose. Beyond them:
+// - AVX2 has no compress instruction: a table of the 16 permutations that move a block of 4
+//   entries' chosen lanes to its front does it;
+// - the separations pass reads each particle's centre and radius as one record (Sphere) and
+//   compacts as it goes, in one pass.
 #include <immintrin.h>
 
 #include <cstdint>
-#include <cstring>
 
 #include "centridem/engine/pair_kernel_passes.hpp"
 
@@ -60,39 +62,6 @@ CENTRIDEM_AVX2_TARGET inline void pairs(__m256d a, __m256d b, __m128d* out) {
 
 }  // namespace
 
-// Moves the columns of the entries in contact to the front of the batch, in order, and sets
-// b.entry and b.count as the portable compaction does. Each block of 4 is loaded before
-// anything is stored over it, and the stores of a block end inside it: compacting in place is
-// safe.
-CENTRIDEM_AVX2_TARGET void compact_avx2(ContactBatch& b, std::size_t size) {
-  double* const columns[] = {b.dx, b.dy, b.dz, b.dist2, b.damping_n, b.damping_t};
-  std::uint32_t* const indices[] = {b.i, b.j};
-  std::size_t m = 0;
-  for (std::size_t s = 0; s < size; s += 4) {
-    std::int32_t touching4;
-    std::memcpy(&touching4, b.touching + s, sizeof touching4);
-    // Bytes 0 or 1: 0 - t sets the sign bit of each byte in contact.
-    const int signs = _mm_movemask_epi8(_mm_sub_epi8(_mm_setzero_si128(), _mm_cvtsi32_si128(touching4)));
-    const unsigned valid = size - s >= 4 ? 0xfu : (1u << (size - s)) - 1u;
-    const unsigned k = static_cast<unsigned>(signs) & valid;
-    const __m256i move_doubles = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.doubles[k]));
-    const __m128i move_words = _mm_load_si128(reinterpret_cast<const __m128i*>(compress_table.words[k]));
-    for (double* column : columns) {
-      const __m256 v = _mm256_castpd_ps(_mm256_loadu_pd(column + s));
-      _mm256_storeu_pd(column + m, _mm256_castps_pd(_mm256_permutevar8x32_ps(v, move_doubles)));
-    }
-    for (std::uint32_t* column : indices) {
-      const __m128 v = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(column + s)));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(column + m), _mm_castps_si128(_mm_permutevar_ps(v, move_words)));
-    }
-    const __m128i entries = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(s)), _mm_setr_epi32(0, 1, 2, 3));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.entry + m),
-                     _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(entries), move_words)));
-    m += static_cast<std::size_t>(__builtin_popcount(k));
-  }
-  b.count = m;
-}
-
 // add_forces: the same additions in the same order as the portable loop, but four contacts'
 // columns are first transposed into records (force and the torque's x; the torque's y and z),
 // so that each particle's addition is two vector operations instead of six scalar ones.
@@ -122,10 +91,86 @@ CENTRIDEM_AVX2_TARGET void add_forces_avx2(const ContactBatch& c, double* f) {
   passes::add_forces(c, k, f);
 }
 
+namespace {
+
+// Stores the lanes of v that `move` picks (a compress_table row) at `at`, in order.
+CENTRIDEM_AVX2_TARGET inline void put(double* at, __m256d v, __m256i move) {
+  _mm256_storeu_pd(at, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), move)));
+}
+CENTRIDEM_AVX2_TARGET inline void put(std::uint32_t* at, __m128i v, __m128i move) {
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(at), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), move)));
+}
+
+// The entries [s, s + 4) of the batch, whose pairs are (owners[q], partners[q]) with damping
+// damping[q] (q < 4, those past `valid`'s bits being padding): their separations, as
+// passes::separations works them out, and those in contact appended to the batch's front at
+// b.count, in order, setting b.entry as the portable compaction does. Each particle's sphere is one load; the four
+// entries' (x_j - x_i, y_j - y_i, z_j - z_i, r_j + r_i) are then transposed into columns.
+CENTRIDEM_AVX2_TARGET inline void separate_block(const double* spheres, const std::uint32_t* owners,
+                                                 const std::uint32_t* partners, const contact::Damping* damping,
+                                                 std::size_t s, unsigned valid, const __m256d* wrap, ContactBatch& b) {
+  // r_j - (-r_i) is r_j + r_i exactly, and addition commutes: the portable pass's reach.
+  const __m256d negate_radius = _mm256_setr_pd(0.0, 0.0, 0.0, -0.0);
+  __m256d d[4], columns[4];
+  for (int q = 0; q < 4; ++q)
+    d[q] = _mm256_sub_pd(_mm256_load_pd(spheres + 4 * static_cast<std::size_t>(partners[q])),
+                         _mm256_xor_pd(_mm256_load_pd(spheres + 4 * static_cast<std::size_t>(owners[q])), negate_radius));
+  transpose(d[0], d[1], d[2], d[3], columns);
+  // Box::nearest_wrapped_image per component; wrap holds (half, -half, length) for x, y, z.
+  for (int c = 0; c < 3; ++c) {
+    const __m256d half = wrap[3 * c], minus_half = wrap[3 * c + 1], length = wrap[3 * c + 2];
+    __m256d v = columns[c];
+    v = _mm256_blendv_pd(v, _mm256_sub_pd(v, length), _mm256_cmp_pd(v, half, _CMP_GT_OQ));
+    columns[c] = _mm256_blendv_pd(v, _mm256_add_pd(v, length), _mm256_cmp_pd(v, minus_half, _CMP_LT_OQ));
+  }
+  const __m256d dist2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(columns[0], columns[0]), _mm256_mul_pd(columns[1], columns[1])),
+                                      _mm256_mul_pd(columns[2], columns[2]));
+  const __m256d touching = _mm256_cmp_pd(dist2, _mm256_mul_pd(columns[3], columns[3]), _CMP_LT_OQ);
+  const unsigned k = static_cast<unsigned>(_mm256_movemask_pd(touching)) & valid;
+  const __m256i move_doubles = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.doubles[k]));
+  const __m128i move_words = _mm_load_si128(reinterpret_cast<const __m128i*>(compress_table.words[k]));
+  const std::size_t m = b.count;
+  put(b.dx + m, columns[0], move_doubles);
+  put(b.dy + m, columns[1], move_doubles);
+  put(b.dz + m, columns[2], move_doubles);
+  put(b.dist2 + m, dist2, move_doubles);
+  // (n0 t0 n1 t1) (n2 t2 n3 t3) -> (n0 n1 n2 n3), (t0 t1 t2 t3).
+  const __m256d d01 = _mm256_loadu_pd(&damping[0].normal), d23 = _mm256_loadu_pd(&damping[2].normal);
+  put(b.damping_n + m, _mm256_permute4x64_pd(_mm256_unpacklo_pd(d01, d23), 0xd8), move_doubles);
+  put(b.damping_t + m, _mm256_permute4x64_pd(_mm256_unpackhi_pd(d01, d23), 0xd8), move_doubles);
+  put(b.i + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(owners)), move_words);
+  put(b.j + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(partners)), move_words);
+  put(b.entry + m, _mm_add_epi32(_mm_set1_epi32(static_cast<int>(s)), _mm_setr_epi32(0, 1, 2, 3)), move_words);
+  b.count += static_cast<std::size_t>(__builtin_popcount(k));
+}
+
+}  // namespace
+
 CENTRIDEM_AVX2_TARGET void evaluate_avx2(const Particles& p, const Box& box, const contact::Material& mat,
                                          const PairList& list, std::size_t first, std::size_t size, ContactBatch& b) {
-  passes::separations(p, box, list, first, size, b);
-  compact_avx2(b, size);
+  const Vec3 L = box.length(), half = box.image_half_lengths();
+  const __m256d wrap[9] = {_mm256_set1_pd(half.x), _mm256_set1_pd(-half.x), _mm256_set1_pd(L.x),
+                           _mm256_set1_pd(half.y), _mm256_set1_pd(-half.y), _mm256_set1_pd(L.y),
+                           _mm256_set1_pd(half.z), _mm256_set1_pd(-half.z), _mm256_set1_pd(L.z)};
+  const double* spheres = &list.spheres[0].x;
+  const std::uint32_t* owners = list.owners + first;
+  const std::uint32_t* partners = list.partners + first;
+  const contact::Damping* damping = list.damping + first;
+  b.count = 0;
+  std::size_t s = 0;
+  for (; s + 4 <= size; s += 4) separate_block(spheres, owners + s, partners + s, damping + s, s, 0xfu, wrap, b);
+  if (s < size) {
+    // The last entries, padded with copies of the first of them to a block of 4.
+    std::uint32_t own[4], part[4];
+    contact::Damping damp[4];
+    for (std::size_t q = 0; q < 4; ++q) {
+      const std::size_t e = s + (s + q < size ? q : 0);
+      own[q] = owners[e];
+      part[q] = partners[e];
+      damp[q] = damping[e];
+    }
+    separate_block(spheres, own, part, damp, s, (1u << (size - s)) - 1u, wrap, b);
+  }
   passes::contact_forces<true>(p, mat, b);
 }
 

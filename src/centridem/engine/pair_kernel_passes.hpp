@@ -15,7 +15,6 @@ namespace centridem::kernel {
 // pair_kernel_avx2.cpp.
 void evaluate_avx2(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                    std::size_t size, ContactBatch&);
-void compact_avx2(ContactBatch&, std::size_t size);
 void add_forces_avx2(const ContactBatch&, double* sums);
 }  // namespace centridem::kernel
 #endif
