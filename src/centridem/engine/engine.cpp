@@ -82,6 +82,36 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
   visit_touching_wall(sys, w, i, gap, visit);
 }
 
+// A thread buffer's six sums per particle (fx, fy, fz, tx, ty, tz side by side) for the
+// particles [begin, end), into the six force and torque arrays: out = 0.0 + sum, or
+// out += sum. One pass, reading each particle's six together: a pass per component would
+// read every cache line of the buffer six times.
+template <bool add>
+[[gnu::always_inline]] inline void take_sums(const double* __restrict sums, std::size_t begin, std::size_t end,
+                                             double* const* out) {
+  double* __restrict fx = out[0];
+  double* __restrict fy = out[1];
+  double* __restrict fz = out[2];
+  double* __restrict tx = out[3];
+  double* __restrict ty = out[4];
+  double* __restrict tz = out[5];
+  for (std::size_t i = begin; i < end; ++i) {
+    const double* f = sums + 6 * i;
+    fx[i] = (add ? fx[i] : 0.0) + f[0];
+    fy[i] = (add ? fy[i] : 0.0) + f[1];
+    fz[i] = (add ? fz[i] : 0.0) + f[2];
+    tx[i] = (add ? tx[i] : 0.0) + f[3];
+    ty[i] = (add ? ty[i] : 0.0) + f[4];
+    tz[i] = (add ? tz[i] : 0.0) + f[5];
+  }
+}
+CENTRIDEM_VECTOR_CLONES void copy_sums(const double* sums, std::size_t begin, std::size_t end, double* const* out) {
+  take_sums<false>(sums, begin, end, out);
+}
+CENTRIDEM_VECTOR_CLONES void add_sums(const double* sums, std::size_t begin, std::size_t end, double* const* out) {
+  take_sums<true>(sums, begin, end, out);
+}
+
 // The least clearance (gap - radius, m, at most 1 m) between plane wall w and the free
 // particles of [begin, end); negative if one touches. One vector loop (a minimum, whose value
 // does not depend on the order), so that the scalar test, which finds the rare contacts, runs
@@ -372,33 +402,13 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   const std::size_t n = p.size();
   ThreadForces& mine = buffers_[t];
   double* const sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
-  double* __restrict fx = sums[0];
-  double* __restrict fy = sums[1];
-  double* __restrict fz = sums[2];
-  double* __restrict tx = sums[3];
-  double* __restrict ty = sums[4];
-  double* __restrict tz = sums[5];
-  // One pass per buffer, reading each particle's six sums together: a pass per component
-  // would read every cache line of the buffer six times.
   // 0.0 + f, not f: a buffer that adds exact zeros then changes no bit, not even a zero's
   // sign, so which buffers are read (their spans follow the list, whose builds depend on the
   // run's history) does not show in the result.
-  const double* __restrict own = mine.sums.data();
-  for (std::size_t i = begin; i < end; ++i) {
-    const double* f = own + 6 * i;
-    fx[i] = 0.0 + f[0]; fy[i] = 0.0 + f[1]; fz[i] = 0.0 + f[2];
-    tx[i] = 0.0 + f[3]; ty[i] = 0.0 + f[4]; tz[i] = 0.0 + f[5];
-  }
+  copy_sums(mine.sums.data(), begin, end, sums);
   for (int b = 0; b < team_; ++b) {
     if (b == t) continue;
-    const double* __restrict more = buffers_[b].sums.data();
-    buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) {
-      for (std::size_t i = lo; i < hi; ++i) {
-        const double* f = more + 6 * i;
-        fx[i] += f[0]; fy[i] += f[1]; fz[i] += f[2];
-        tx[i] += f[3]; ty[i] += f[4]; tz[i] += f[5];
-      }
-    });
+    buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) { add_sums(buffers_[b].sums.data(), lo, hi, sums); });
   }
   // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
   // since fixed particles never move and their entries would only mislead.

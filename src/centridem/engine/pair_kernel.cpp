@@ -1,5 +1,6 @@
 #include "centridem/engine/pair_kernel.hpp"
 
+#include "centridem/core/vector_clones.hpp"
 #include "centridem/engine/pair_kernel_passes.hpp"
 
 #include <cstdio>
@@ -77,8 +78,23 @@ std::vector<Isa> tuning_candidates() {
   return {isas.back()};
 }
 
+namespace {
+// (Called only here: clang emits no plain symbol for a function with clones for other files
+// to call.)
+CENTRIDEM_VECTOR_CLONES void place(const double* __restrict x, const double* __restrict y, const double* __restrict z,
+                                   const double* __restrict radius, std::size_t begin, std::size_t end,
+                                   double* __restrict spheres) {
+  for (std::size_t i = begin; i < end; ++i) {
+    spheres[4 * i] = x[i];
+    spheres[4 * i + 1] = y[i];
+    spheres[4 * i + 2] = z[i];
+    spheres[4 * i + 3] = radius[i];
+  }
+}
+}  // namespace
+
 void place_spheres(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {
-  for (std::size_t i = begin; i < end; ++i) spheres[i] = {p.x[i], p.y[i], p.z[i], p.radius[i]};
+  place(p.x.data(), p.y.data(), p.z.data(), p.radius.data(), begin, end, &spheres[0].x);
 }
 
 void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
