@@ -83,11 +83,12 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
 }
 
 // A thread buffer's six sums per particle (fx, fy, fz, tx, ty, tz side by side) for the
-// particles [begin, end), into the six force and torque arrays: out = 0.0 + sum, or
-// out += sum. One pass, reading each particle's six together: a pass per component would
-// read every cache line of the buffer six times.
+// particles [begin, end), taken into the six force and torque arrays: out = 0.0 + sum, or
+// out += sum, and the sums zeroed for the next step, while their cache lines are at hand.
+// One pass, reading each particle's six together: a pass per component would read every
+// cache line of the buffer six times.
 template <bool add>
-[[gnu::always_inline]] inline void take_sums(const double* __restrict sums, std::size_t begin, std::size_t end,
+[[gnu::always_inline]] inline void take_sums(double* __restrict sums, std::size_t begin, std::size_t end,
                                              double* const* out) {
   double* __restrict fx = out[0];
   double* __restrict fy = out[1];
@@ -96,19 +97,20 @@ template <bool add>
   double* __restrict ty = out[4];
   double* __restrict tz = out[5];
   for (std::size_t i = begin; i < end; ++i) {
-    const double* f = sums + 6 * i;
+    double* f = sums + 6 * i;
     fx[i] = (add ? fx[i] : 0.0) + f[0];
     fy[i] = (add ? fy[i] : 0.0) + f[1];
     fz[i] = (add ? fz[i] : 0.0) + f[2];
     tx[i] = (add ? tx[i] : 0.0) + f[3];
     ty[i] = (add ? ty[i] : 0.0) + f[4];
     tz[i] = (add ? tz[i] : 0.0) + f[5];
+    for (int c = 0; c < 6; ++c) f[c] = 0.0;
   }
 }
-CENTRIDEM_VECTOR_CLONES void copy_sums(const double* sums, std::size_t begin, std::size_t end, double* const* out) {
+CENTRIDEM_VECTOR_CLONES void copy_sums(double* sums, std::size_t begin, std::size_t end, double* const* out) {
   take_sums<false>(sums, begin, end, out);
 }
-CENTRIDEM_VECTOR_CLONES void add_sums(const double* sums, std::size_t begin, std::size_t end, double* const* out) {
+CENTRIDEM_VECTOR_CLONES void add_sums(double* sums, std::size_t begin, std::size_t end, double* const* out) {
   take_sums<true>(sums, begin, end, out);
 }
 
@@ -404,7 +406,8 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   double* const sums[6] = {p.fx.data(), p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data()};
   // 0.0 + f, not f: a buffer that adds exact zeros then changes no bit, not even a zero's
   // sign, so which buffers are read (their spans follow the list, whose builds depend on the
-  // run's history) does not show in the result.
+  // run's history) does not show in the result. The threads' blocks cover every particle, so
+  // every part of every buffer's span is taken, and zeroed, by one thread.
   copy_sums(mine.sums.data(), begin, end, sums);
   for (int b = 0; b < team_; ++b) {
     if (b == t) continue;
@@ -460,10 +463,7 @@ void Engine::ThreadForces::add_batch(kernel::Isa variant) {
 }
 
 void Engine::ThreadForces::reset(std::size_t n) {
-  sums.resize(6 * n);
-  for_each_part(n, 0, n, [&](std::size_t lo, std::size_t hi) {
-    std::fill(sums.begin() + static_cast<std::ptrdiff_t>(6 * lo), sums.begin() + static_cast<std::ptrdiff_t>(6 * hi), 0.0);
-  });
+  sums.resize(6 * n);  // zeros for new particles; the others were zeroed as they were taken
   base = {};
   contacts = 0;
 }

@@ -93,7 +93,7 @@ class Engine {
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
-    void reset(std::size_t n);  // zeroes the sums of the span
+    void reset(std::size_t n);  // sized for n particles; sum_forces leaves the sums zero
     void add_batch(kernel::Isa);
     // Calls part(lo, hi) for each of the (at most two) ranges where the span meets [begin, end).
     template <class Part>
