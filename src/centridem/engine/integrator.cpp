@@ -1,5 +1,6 @@
 #include "centridem/engine/integrator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "centridem/core/vector_clones.hpp"
@@ -119,6 +120,16 @@ CENTRIDEM_VECTOR_CLONES void opening_coriolis(const Arrays a, const Field& f, do
   opening_loop<true, true>(a, f, h, dt, turn, begin, end);
 }
 
+// Whether every c[i] of [begin, end) lies in [lo, hi), which is where Box::wrap_coordinate
+// leaves a coordinate as it is. One vector loop of reductions.
+CENTRIDEM_VECTOR_CLONES bool all_within(const double* __restrict c, std::size_t begin, std::size_t end, double lo,
+                                        double hi) {
+  int outside = 0;
+#pragma omp simd reduction(| : outside)
+  for (std::size_t i = begin; i < end; ++i) outside |= static_cast<int>(!(c[i] >= lo) | !(c[i] < hi));
+  return !outside;
+}
+
 }  // namespace
 
 void opening(Particles& p, const Field& f, const Box& box, double dt, std::size_t begin, std::size_t end) {
@@ -129,14 +140,20 @@ void opening(Particles& p, const Field& f, const Box& box, double dt, std::size_
     opening_centrifugal(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
   else
     opening_uniform(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
-  // Few particles cross a face in a step: a well-predicted compare for the others.
+  // Few particles cross a face in a step, and most steps none: a vector pass finds the
+  // chunks that hold one, and only theirs are wrapped.
+  constexpr std::size_t chunk = 256;
   const Vec3 L = box.length();
   double* coordinate[3] = {p.x.data(), p.y.data(), p.z.data()};
   const double lo[3] = {box.lo.x, box.lo.y, box.lo.z}, length[3] = {L.x, L.y, L.z};
   for (int d = 0; d < 3; ++d) {
     if (!box.periodic[d]) continue;
     double* __restrict c = coordinate[d];
-    for (std::size_t i = begin; i < end; ++i) c[i] = Box::wrap_coordinate(c[i], lo[d], length[d]);
+    for (std::size_t first = begin; first < end; first += chunk) {
+      const std::size_t last = std::min(end, first + chunk);
+      if (all_within(c, first, last, lo[d], lo[d] + length[d])) continue;
+      for (std::size_t i = first; i < last; ++i) c[i] = Box::wrap_coordinate(c[i], lo[d], length[d]);
+    }
   }
 }
 
