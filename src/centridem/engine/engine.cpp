@@ -82,6 +82,23 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
   visit_touching_wall(sys, w, i, gap, visit);
 }
 
+// The wall tests work in chunks of this many particles, so that a particle touching a wall
+// (in the study, one that has fallen through the rough base onto the plane beneath) keeps
+// only its own chunk under test.
+constexpr std::size_t wall_chunk = 256;
+
+// m: the furthest any displacement d in the drift's range of components can reach along -n,
+// towards a plane wall of normal n (into the domain): the particles' largest approach to it.
+// In the study's chute the flow moves along the walls, not towards them, so this stays far
+// below the largest displacement.
+double approach(const NeighborList::Drift& d, const Vec3& n) {
+  double reach = 0.0;
+  const double lo[3] = {d.lo.x, d.lo.y, d.lo.z}, hi[3] = {d.hi.x, d.hi.y, d.hi.z}, normal[3] = {n.x, n.y, n.z};
+  for (int c = 0; c < 3; ++c)
+    if (normal[c] != 0.0) reach -= (normal[c] > 0.0 ? lo[c] : hi[c]) * normal[c];
+  return reach;
+}
+
 // A thread buffer's six sums per particle (fx, fy, fz, tx, ty, tz side by side) for the
 // particles [begin, end), taken into the six force and torque arrays: out = 0.0 + sum, or
 // out += sum, and the sums zeroed for the next step, while their cache lines are at hand.
@@ -202,7 +219,7 @@ void Engine::shortlist(int t, int T) {
     shortlist_y_.resize(p.size());
     shortlist_z_.resize(p.size());
     // Their displacements start again from zero.
-    moved_since_shortlist_ = 0.0;
+    wall_approach_.assign(sys_.walls.size(), 0.0);
     shortlist_profile_ = gathered_profile_ = {};
     shortlist_age_ = 0;
     gather_layers_ = true;
@@ -229,8 +246,13 @@ void Engine::shortlist(int t, int T) {
   mine.owners.resize(kept);
   mine.partners.resize(kept);
   mine.damping.resize(kept);
-  mine.wall_clearance.resize(sys_.walls.size());
-  for (std::size_t k = 0; k < sys_.walls.size(); ++k) mine.wall_clearance[k] = wall_clearance(p, sys_.walls[k], b.begin, b.end);
+  const std::size_t chunks = (b.end - b.begin + wall_chunk - 1) / wall_chunk;
+  mine.wall_clearance.resize(sys_.walls.size() * chunks);
+  for (std::size_t k = 0; k < sys_.walls.size(); ++k)
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t first = b.begin + c * wall_chunk;
+      mine.wall_clearance[k * chunks + c] = wall_clearance(p, sys_.walls[k], first, std::min(b.end, first + wall_chunk));
+    }
   std::copy(p.x.begin() + b.begin, p.x.begin() + b.end, shortlist_x_.begin() + b.begin);
   std::copy(p.y.begin() + b.begin, p.y.begin() + b.end, shortlist_y_.begin() + b.begin);
   std::copy(p.z.begin() + b.begin, p.z.begin() + b.end, shortlist_z_.begin() + b.begin);
@@ -323,7 +345,9 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
     const NeighborList::Drift drift = merged_drift();
     shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(drift, shortlist_margin_, 0, neighbors_.largest_radius());
-    moved_since_shortlist_ = shortlisted ? std::sqrt(drift.largest2) : NeighborList::Drift::inf;
+    wall_approach_.resize(sys_.walls.size());
+    for (std::size_t k = 0; k < sys_.walls.size(); ++k)
+      wall_approach_[k] = shortlisted ? approach(drift, sys_.walls[k].normal) : NeighborList::Drift::inf;
     ++shortlist_age_;  // the steps of motion the drift just found
     if (shortlisted && !shortlist_now_) {
       if (gather_layers_) {
@@ -421,15 +445,16 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
     on_base += Vec3{sums[0][i], sums[1][i], sums[2][i]};
     for (double* f : sums) f[i] = 0.0;
   }
-  constexpr std::size_t chunk = 256;
+  const std::size_t chunks = (end - begin + wall_chunk - 1) / wall_chunk;
+  const bool cleared = mine.wall_clearance.size() == sys_.walls.size() * chunks && wall_approach_.size() == sys_.walls.size();
   for (std::size_t k = 0; k < sys_.walls.size(); ++k) {
     const PlaneWall& w = sys_.walls[k];
-    // No particle of the block can reach the wall if none has moved its clearance at the
-    // shortlists' making.
-    if (k < mine.wall_clearance.size() && mine.wall_clearance[k] > moved_since_shortlist_) continue;
     Vec3 on_wall{};
-    for (std::size_t first = begin; first < end; first += chunk) {
-      const std::size_t last = std::min(end, first + chunk);
+    for (std::size_t c = 0; c < chunks; ++c) {
+      // No particle of the chunk can reach the wall if none has moved towards it by the
+      // chunk's clearance at the shortlists' making.
+      if (cleared && mine.wall_clearance[k * chunks + c] > wall_approach_[k]) continue;
+      const std::size_t first = begin + c * wall_chunk, last = std::min(end, first + wall_chunk);
       if (wall_clearance(p, w, first, last) >= 0.0) continue;
       for (std::size_t i = first; i < last; ++i) {
         visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {

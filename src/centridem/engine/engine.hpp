@@ -88,7 +88,8 @@ class Engine {
     kernel::Isa isa = kernel::best_isa();
     int tuned = 0;
     double fastest[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    // m: per wall, the least clearance of this block's free particles at the shortlists' making.
+    // m: per wall and chunk of this block (engine.cpp's wall_chunk particles), the least
+    // clearance of its free particles at the shortlists' making.
     std::vector<double> wall_clearance;
     Vec3 base{};
     std::size_t contacts = 0;
@@ -121,7 +122,9 @@ class Engine {
   std::vector<NeighborList::Layers> layers_;
   NeighborList::Profile gathered_profile_, shortlist_profile_, list_profile_;
   long shortlist_age_ = 0, gathered_age_ = 0;  // steps since the shortlists: now, at the gathering
-  double moved_since_shortlist_ = NeighborList::Drift::inf;  // m: the largest displacement since then
+  // m: per wall, how far any particle can have moved towards it since then (infinite before
+  // the first shortlists): the largest -d . n over the box of the displacements' components.
+  std::vector<double> wall_approach_;
   bool gather_layers_ = true;
   // m: the shortlists' margin, a quarter of the skin (docs/performance.md, session 7), and the
   // positions at their making.
