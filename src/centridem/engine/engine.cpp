@@ -83,7 +83,7 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
 }
 
 // The wall tests work in chunks of this many particles, so that a particle touching a wall
-// (in the study, one that has fallen through the rough base onto the plane beneath) keeps
+// (in the study, one that sits in a gap of the rough base, on the plane beneath) keeps
 // only its own chunk under test.
 constexpr std::size_t wall_chunk = 256;
 
