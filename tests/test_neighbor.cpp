@@ -311,9 +311,13 @@ TEST(NeighborList, ShearProfileBoundsEveryPairsClosing) {
     layers.reset(box, 2 * r_max + from_gap);
     ASSERT_GE(layers.sums.size(), 8u);
     NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), nullptr, &layers);
+    NeighborList::Field field;
+    field.resize(p.size());
     const NeighborList::Profile profile = NeighborList::profile_of(layers);
+    field.lipschitz = profile.lipschitz;
+    NeighborList::evaluate(profile, y0.data(), 0, p.size(), field);
     const NeighborList::Drift drift =
-        NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), &profile);
+        NeighborList::drift_since(p, box, x0.data(), y0.data(), z0.data(), 0, p.size(), &field);
     ++cases;
     if (NeighborList::may_have_closed(drift, from_gap, to_gap, r_max)) continue;
     ++kept;

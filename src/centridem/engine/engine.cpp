@@ -220,7 +220,7 @@ void Engine::shortlist(int t, int T) {
     shortlist_z_.resize(p.size());
     // Their displacements start again from zero.
     wall_approach_.assign(sys_.walls.size(), 0.0);
-    shortlist_profile_ = gathered_profile_ = {};
+    gathered_profile_ = {};
     shortlist_age_ = 0;
     gather_layers_ = true;
     ++shortlists_;
@@ -323,7 +323,8 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   if (shortlisted) {
     if (gather_layers_) clear_layers(t);
     drift_[t] = NeighborList::drift_since(p, sys_.box, shortlist_x_.data(), shortlist_y_.data(), shortlist_z_.data(),
-                                          b.begin, b.end, &shortlist_profile_, gather_layers_ ? &layers_[t] : nullptr);
+                                          b.begin, b.end, gathered_profile_.empty() ? nullptr : &shortlist_field_,
+                                          gather_layers_ ? &layers_[t] : nullptr);
   }
   auto merged_drift = [&] {
     NeighborList::Drift drift = drift_[0];
@@ -349,13 +350,17 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     for (std::size_t k = 0; k < sys_.walls.size(); ++k)
       wall_approach_[k] = shortlisted ? approach(drift, sys_.walls[k].normal) : NeighborList::Drift::inf;
     ++shortlist_age_;  // the steps of motion the drift just found
+    evaluate_field_ = false;
     if (shortlisted && !shortlist_now_) {
       if (gather_layers_) {
         gathered_profile_ = NeighborList::profile_of(merged_layers(T));
         gathered_age_ = shortlist_age_;
+        evaluate_field_ = !gathered_profile_.empty();
+        shortlist_field_.resize(p.size());
+        shortlist_field_.lipschitz = gathered_profile_.lipschitz;
       }
-      shortlist_profile_ = gathered_profile_.empty() ? NeighborList::Profile{}
-                           : gathered_profile_.scaled(static_cast<double>(shortlist_age_ + 1) / gathered_age_);
+      if (!gathered_profile_.empty())
+        shortlist_field_.scale = static_cast<double>(shortlist_age_ + 1) / gathered_age_;
       gather_layers_ = (shortlist_age_ + 1) % layer_interval == 0;
     }
     // Nothing later in the step reads the clock.
@@ -372,9 +377,12 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     {
       rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
       list_profile_ = rebuild_now_ ? NeighborList::profile_of(merged_layers(T)) : NeighborList::Profile{};
+      list_field_.resize(p.size());
+      list_field_.lipschitz = list_profile_.lipschitz;
     }
     if (rebuild_now_ && !list_profile_.empty()) {
-      drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end, &list_profile_);
+      neighbors_.evaluate_at_build(list_profile_, b.begin, b.end, list_field_);
+      drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end, &list_field_);
 #pragma omp barrier
 #pragma omp single
       rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
@@ -382,6 +390,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   }
   if (rebuild_now_) rebuild_neighbors(t, T);
   if (shortlist_now_) shortlist(t, T);
+  if (evaluate_field_) NeighborList::evaluate(gathered_profile_, shortlist_y_.data(), b.begin, b.end, shortlist_field_);
   pair_forces(t);
 #pragma omp barrier
   sum_forces(t, b.begin, b.end);

@@ -120,7 +120,12 @@ class Engine {
   // tightly). This spares a second pass per step, and most of the gathering.
   static constexpr long layer_interval = 4;
   std::vector<NeighborList::Layers> layers_;
-  NeighborList::Profile gathered_profile_, shortlist_profile_, list_profile_;
+  NeighborList::Profile gathered_profile_, list_profile_;
+  // The gathered profile at the particles' heights at the shortlists' making (each thread
+  // evaluates its block's after a gathering), scaled per step; and the list's profile at the
+  // heights of the list's build.
+  NeighborList::Field shortlist_field_, list_field_;
+  bool evaluate_field_ = false;  // whether this step gathered a new profile
   long shortlist_age_ = 0, gathered_age_ = 0;  // steps since the shortlists: now, at the gathering
   // m: per wall, how far any particle can have moved towards it since then (infinite before
   // the first shortlists): the largest -d . n over the box of the displacements' components.

@@ -10,32 +10,21 @@ namespace centridem {
 
 namespace {
 
-// The zero field: a drift without a profile is measured against it, so that one loop serves.
-const NeighborList::Profile& zero_profile() {
-  static const NeighborList::Profile zero = [] {
-    NeighborList::Profile s;
-    s.sx = s.sy = s.sz = {0.0, 0.0};
-    return s;
-  }();
-  return zero;
-}
-
 // One vector loop of reductions (their values do not depend on the order): the displacements'
-// largest size and range, and the largest |displacement - s(y0)|^2 for a profile s of at
-// least two layers. Called only in this file: clang emits no plain symbol for a function with
-// clones for other files to call.
-CENTRIDEM_VECTOR_CLONES
-NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* __restrict x0,
-                             const double* __restrict y0, const double* __restrict z0, std::size_t begin,
-                             std::size_t end, const NeighborList::Profile& s) {
+// largest size and range, and with a field f, the largest |displacement - scale f_i|^2.
+template <bool offsets>
+[[gnu::always_inline]] inline NeighborList::Drift drift_pass(const Particles& p, const Box& box,
+                                                            const double* __restrict x0, const double* __restrict y0,
+                                                            const double* __restrict z0, std::size_t begin,
+                                                            std::size_t end, const NeighborList::Field* field) {
   const Vec3 L = box.length(), half = box.image_half_lengths();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
-  const double* __restrict sx = s.sx.data();
-  const double* __restrict sy = s.sy.data();
-  const double* __restrict sz = s.sz.data();
-  const double below_top = static_cast<double>(s.sx.size() - 2);
+  const double* __restrict sx = offsets ? field->sx.data() : nullptr;
+  const double* __restrict sy = offsets ? field->sy.data() : nullptr;
+  const double* __restrict sz = offsets ? field->sz.data() : nullptr;
+  const double scale = offsets ? field->scale : 0.0;
   constexpr double inf = NeighborList::Drift::inf;
   double largest2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf, offset2 = 0;
 #pragma omp simd reduction(max : largest2, hx, hy, hz, offset2) reduction(min : lx, ly, lz)
@@ -46,23 +35,30 @@ NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* _
     largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
     lx = std::min(lx, dx); ly = std::min(ly, dy); lz = std::min(lz, dz);
     hx = std::max(hx, dx); hy = std::max(hy, dy); hz = std::max(hz, dz);
-    // On the line through the centres of layers l and l + 1, the nearest pair of centres
-    // (beyond the first and the last, the end segments' lines: no steeper slope).
-    const double f = (y0[i] - s.y_lo) * s.inv_width - 0.5;
-    const int l = static_cast<int>(std::min(std::max(f, 0.0), below_top));
-    const double w = f - l;
-    const double ex = dx - (sx[l] + w * (sx[l + 1] - sx[l]));
-    const double ey = dy - (sy[l] + w * (sy[l + 1] - sy[l]));
-    const double ez = dz - (sz[l] + w * (sz[l + 1] - sz[l]));
-    offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
+    if constexpr (offsets) {
+      const double ex = dx - scale * sx[i], ey = dy - scale * sy[i], ez = dz - scale * sz[i];
+      offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
+    }
   }
   NeighborList::Drift d;
   d.largest2 = largest2;
   d.lo = {lx, ly, lz};
   d.hi = {hx, hy, hz};
   d.offset2 = offset2;
-  d.lipschitz = s.lipschitz;
+  d.lipschitz = offsets ? std::abs(scale) * field->lipschitz : inf;
   return d;
+}
+// (Called only in this file: clang emits no plain symbol for a function with clones for
+// other files to call.)
+CENTRIDEM_VECTOR_CLONES
+NeighborList::Drift drift_of(const Particles& p, const Box& box, const double* x0, const double* y0, const double* z0,
+                             std::size_t begin, std::size_t end) {
+  return drift_pass<false>(p, box, x0, y0, z0, begin, end, nullptr);
+}
+CENTRIDEM_VECTOR_CLONES
+NeighborList::Drift drift_from(const Particles& p, const Box& box, const double* x0, const double* y0,
+                               const double* z0, std::size_t begin, std::size_t end, const NeighborList::Field& f) {
+  return drift_pass<true>(p, box, x0, y0, z0, begin, end, &f);
 }
 
 void add_to_layers(const Particles& p, const Box& box, const double* x0, const double* y0, const double* z0,
@@ -129,22 +125,35 @@ NeighborList::Profile NeighborList::profile_of(const Layers& layers) {
   return s;
 }
 
-NeighborList::Profile NeighborList::Profile::scaled(double factor) const {
-  Profile out = *this;
-  for (auto* column : {&out.sx, &out.sy, &out.sz})
-    for (double& v : *column) v *= factor;
-  out.lipschitz *= std::abs(factor);
-  return out;
+void NeighborList::Field::resize(std::size_t n) {
+  sx.resize(n);
+  sy.resize(n);
+  sz.resize(n);
+}
+
+void NeighborList::evaluate(const Profile& s, const double* y0, std::size_t begin, std::size_t end, Field& field) {
+  if (s.empty()) {  // the zero field
+    for (auto* column : {&field.sx, &field.sy, &field.sz}) std::fill(column->begin() + begin, column->begin() + end, 0.0);
+    return;
+  }
+  const double below_top = static_cast<double>(s.sx.size() - 2);
+  for (std::size_t i = begin; i < end; ++i) {
+    // On the line through the centres of layers l and l + 1, the nearest pair of centres
+    // (beyond the first and the last, the end segments' lines: no steeper slope).
+    const double f = (y0[i] - s.y_lo) * s.inv_width - 0.5;
+    const int l = static_cast<int>(std::min(std::max(f, 0.0), below_top));
+    const double w = f - l;
+    field.sx[i] = s.sx[l] + w * (s.sx[l + 1] - s.sx[l]);
+    field.sy[i] = s.sy[l] + w * (s.sy[l + 1] - s.sy[l]);
+    field.sz[i] = s.sz[l] + w * (s.sz[l + 1] - s.sz[l]);
+  }
 }
 
 NeighborList::Drift NeighborList::drift_since(const Particles& p, const Box& box, const double* x0, const double* y0,
                                               const double* z0, std::size_t begin, std::size_t end,
-                                              const Profile* s, Layers* layers) {
-  Drift d = drift_of(p, box, x0, y0, z0, begin, end, s && !s->empty() ? *s : zero_profile());
-  if (!s || s->empty()) {  // no profile, no third test
-    d.offset2 = 0;
-    d.lipschitz = Drift::inf;
-  }
+                                              const Field* field, Layers* layers) {
+  // No field, no third test.
+  const Drift d = field ? drift_from(p, box, x0, y0, z0, begin, end, *field) : drift_of(p, box, x0, y0, z0, begin, end);
   if (layers && !layers->sums.empty()) add_to_layers(p, box, x0, y0, z0, begin, end, *layers);
   return d;
 }
@@ -158,7 +167,7 @@ void NeighborList::Drift::merge(const Drift& o) {
 }
 
 NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std::size_t begin, std::size_t end,
-                                        const Profile* s, Layers* layers) const {
+                                        const Field* field, Layers* layers) const {
   constexpr double inf = Drift::inf;
   if (x0_.size() != p.size()) {
     Drift d;
@@ -167,7 +176,7 @@ NeighborList::Drift NeighborList::drift(const Particles& p, const Box& box, std:
     d.hi = {inf, inf, inf};
     return d;
   }
-  return drift_since(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end, s, layers);
+  return drift_since(p, box, x0_.data(), y0_.data(), z0_.data(), begin, end, field, layers);
 }
 
 bool NeighborList::may_have_closed(const Drift& d, double from_gap, double to_gap, double r_max) {

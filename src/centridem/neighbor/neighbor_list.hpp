@@ -42,8 +42,18 @@ class NeighborList {
     std::vector<double> sx, sy, sz;  // m: s at the layers' centres
     double lipschitz = 0;
     bool empty() const { return sx.empty(); }
-    Profile scaled(double factor) const;  // factor s, with its Lipschitz constant
   };
+  // A profile's values at the particles' reference heights, scale s(y0_i) per particle i,
+  // as the drift passes read them: looking the profile up per particle and per step costs
+  // six scattered loads, evaluating it once per profile costs them only then.
+  struct Field {
+    std::vector<double> sx, sy, sz;  // m: s(y0_i), unscaled
+    double scale = 1, lipschitz = 0;  // the factor, and s's Lipschitz constant (unscaled)
+    void resize(std::size_t n);
+  };
+  // field.sx, sy, sz over [begin, end) from s at the heights y0 (nothing else of the field;
+  // zeros for an empty profile).
+  static void evaluate(const Profile& s, const double* y0, std::size_t begin, std::size_t end, Field& field);
   // The sums a drift pass gathers for the next profile: per layer, the displacements' x, y
   // and z and the particle count (4 numbers per layer).
   struct Layers {
@@ -70,13 +80,18 @@ class NeighborList {
     double offset2 = 0, lipschitz = inf;
     void merge(const Drift&);
   };
-  // Since the last build; with a profile, also the offsets from it; with layers, also adds
-  // the block's displacements to them (after clearing nothing: the caller clears).
-  Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end, const Profile* = nullptr,
+  // Since the last build; with a field (a profile evaluated at the heights of the build), also
+  // the offsets from it; with layers, also adds the block's displacements to them (after
+  // clearing nothing: the caller clears).
+  Drift drift(const Particles&, const Box&, std::size_t begin, std::size_t end, const Field* = nullptr,
               Layers* = nullptr) const;
   // The same from any recorded positions (x0, y0, z0) of the particles.
   static Drift drift_since(const Particles&, const Box&, const double* x0, const double* y0, const double* z0,
-                           std::size_t begin, std::size_t end, const Profile* = nullptr, Layers* = nullptr);
+                           std::size_t begin, std::size_t end, const Field* = nullptr, Layers* = nullptr);
+  // The field of profile s at the heights of the last build, over [begin, end).
+  void evaluate_at_build(const Profile& s, std::size_t begin, std::size_t end, Field& field) const {
+    evaluate(s, y0_.data(), begin, end, field);
+  }
   // Whether a pair whose gap (separation minus radii) was at least `from_gap` may now have a
   // gap below `to_gap` (m), for particles of radius at most r_max. A separation changes by at
   // most |d_i - d_j| <= |d_i - s_i| + |d_j - s_j| + |s_i - s_j| for any displacement field s.
