@@ -99,38 +99,6 @@ double approach(const NeighborList::Drift& d, const Vec3& n) {
   return reach;
 }
 
-// A thread buffer's six sums per particle (fx, fy, fz, tx, ty, tz side by side) for the
-// particles [begin, end), taken into the six force and torque arrays: out = 0.0 + sum, or
-// out += sum, and the sums zeroed for the next step, while their cache lines are at hand.
-// One pass, reading each particle's six together: a pass per component would read every
-// cache line of the buffer six times.
-template <bool add>
-[[gnu::always_inline]] inline void take_sums(double* __restrict sums, std::size_t begin, std::size_t end,
-                                             double* const* out) {
-  double* __restrict fx = out[0];
-  double* __restrict fy = out[1];
-  double* __restrict fz = out[2];
-  double* __restrict tx = out[3];
-  double* __restrict ty = out[4];
-  double* __restrict tz = out[5];
-  for (std::size_t i = begin; i < end; ++i) {
-    double* f = sums + 6 * i;
-    fx[i] = (add ? fx[i] : 0.0) + f[0];
-    fy[i] = (add ? fy[i] : 0.0) + f[1];
-    fz[i] = (add ? fz[i] : 0.0) + f[2];
-    tx[i] = (add ? tx[i] : 0.0) + f[3];
-    ty[i] = (add ? ty[i] : 0.0) + f[4];
-    tz[i] = (add ? tz[i] : 0.0) + f[5];
-    for (int c = 0; c < 6; ++c) f[c] = 0.0;
-  }
-}
-CENTRIDEM_VECTOR_CLONES void copy_sums(double* sums, std::size_t begin, std::size_t end, double* const* out) {
-  take_sums<false>(sums, begin, end, out);
-}
-CENTRIDEM_VECTOR_CLONES void add_sums(double* sums, std::size_t begin, std::size_t end, double* const* out) {
-  take_sums<true>(sums, begin, end, out);
-}
-
 // The least clearance (gap - radius, m, at most 1 m) between plane wall w and the free
 // particles of [begin, end); negative if one touches. One vector loop (a minimum, whose value
 // does not depend on the order), so that the scalar test, which finds the rare contacts, runs
@@ -441,10 +409,10 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   // sign, so which buffers are read (their spans follow the list, whose builds depend on the
   // run's history) does not show in the result. The threads' blocks cover every particle, so
   // every part of every buffer's span is taken, and zeroed, by one thread.
-  copy_sums(mine.sums.data(), begin, end, sums);
+  kernel::take_sums(mine.sums.data(), begin, end, sums, false);
   for (int b = 0; b < team_; ++b) {
     if (b == t) continue;
-    buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) { add_sums(buffers_[b].sums.data(), lo, hi, sums); });
+    buffers_[b].for_each_part(n, begin, end, [&](std::size_t lo, std::size_t hi) { kernel::take_sums(buffers_[b].sums.data(), lo, hi, sums, true); });
   }
   // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
   // since fixed particles never move and their entries would only mislead.

@@ -1,6 +1,5 @@
 #include "centridem/engine/pair_kernel.hpp"
 
-#include "centridem/core/vector_clones.hpp"
 #include "centridem/engine/pair_kernel_passes.hpp"
 
 #include <cstdio>
@@ -79,22 +78,30 @@ std::vector<Isa> tuning_candidates() {
 }
 
 namespace {
-// (Called only here: clang emits no plain symbol for a function with clones for other files
-// to call.)
-CENTRIDEM_VECTOR_CLONES void place(const double* __restrict x, const double* __restrict y, const double* __restrict z,
-                                   const double* __restrict radius, std::size_t begin, std::size_t end,
-                                   double* __restrict spheres) {
-  for (std::size_t i = begin; i < end; ++i) {
-    spheres[4 * i] = x[i];
-    spheres[4 * i + 1] = y[i];
-    spheres[4 * i + 2] = z[i];
-    spheres[4 * i + 3] = radius[i];
-  }
+bool cpu_has_avx2() {
+#if defined(CENTRIDEM_KERNEL_AVX2)
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
 }
 }  // namespace
 
+// These two only move numbers: every variant gives the same bits, whichever the kernel runs.
 void place_spheres(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {
-  place(p.x.data(), p.y.data(), p.z.data(), p.radius.data(), begin, end, &spheres[0].x);
+#if defined(CENTRIDEM_KERNEL_AVX2)
+  if (cpu_has_avx2()) return place_spheres_avx2(p, begin, end, spheres);
+#endif
+  passes::place_spheres(p, begin, end, spheres);
+}
+
+void take_sums(double* sums, std::size_t begin, std::size_t end, double* const* out, bool add) {
+#if defined(CENTRIDEM_KERNEL_AVX2)
+  if (cpu_has_avx2()) return take_sums_avx2(sums, begin, end, out, add);
+#endif
+  if (add) passes::take_sums<true>(sums, begin, end, out);
+  else passes::take_sums<false>(sums, begin, end, out);
 }
 
 void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,

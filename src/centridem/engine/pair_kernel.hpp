@@ -74,4 +74,10 @@ void evaluate_batch(const Particles&, const Box&, const contact::Material&, cons
 // list, in its order.
 void add_forces(const ContactBatch&, double* sums, Isa = best_isa());
 
+// The sums add_forces made for the particles [begin, end) taken into the six arrays out (fx,
+// fy, fz, tx, ty, tz): out = 0.0 + sum, or with `add` out += sum; and the sums zeroed for the
+// next step, while their cache lines are at hand. One pass, reading each particle's six
+// together.
+void take_sums(double* sums, std::size_t begin, std::size_t end, double* const* out, bool add);
+
 }  // namespace centridem::kernel

@@ -91,6 +91,53 @@ CENTRIDEM_AVX2_TARGET void add_forces_avx2(const ContactBatch& c, double* f) {
   passes::add_forces(c, k, f);
 }
 
+// Four particles' (x, y, z, radius) columns transposed into their four records.
+CENTRIDEM_AVX2_TARGET void place_spheres_avx2(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {
+  const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *radius = p.radius.data();
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    __m256d records[4];
+    transpose(_mm256_loadu_pd(x + i), _mm256_loadu_pd(y + i), _mm256_loadu_pd(z + i), _mm256_loadu_pd(radius + i),
+              records);
+    for (int q = 0; q < 4; ++q) _mm256_store_pd(&spheres[i + q].x, records[q]);
+  }
+  passes::place_spheres(p, i, end, spheres);
+}
+
+namespace {
+template <bool add>
+CENTRIDEM_AVX2_TARGET inline void take_sums(double* sums, std::size_t begin, std::size_t end, double* const* out) {
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    // Four particles' 24 sums as twelve pairs P0 .. P11 (P3q = (fx, fy), P3q+1 = (fz, tx),
+    // P3q+2 = (ty, tz) of particle q), two to a register; each column c gathers pair c / 2
+    // of the four particles' records, its half c % 2.
+    double* f = sums + 6 * i;
+    const __m256d r0 = _mm256_loadu_pd(f), r1 = _mm256_loadu_pd(f + 4), r2 = _mm256_loadu_pd(f + 8);
+    const __m256d r3 = _mm256_loadu_pd(f + 12), r4 = _mm256_loadu_pd(f + 16), r5 = _mm256_loadu_pd(f + 20);
+    const __m256d pairs[3][2] = {
+        {_mm256_permute2f128_pd(r0, r3, 0x20), _mm256_permute2f128_pd(r1, r4, 0x31)},   // (P0, P6), (P3, P9)
+        {_mm256_permute2f128_pd(r0, r3, 0x31), _mm256_permute2f128_pd(r2, r5, 0x20)},   // (P1, P7), (P4, P10)
+        {_mm256_permute2f128_pd(r1, r4, 0x20), _mm256_permute2f128_pd(r2, r5, 0x31)}};  // (P2, P8), (P5, P11)
+    for (int c = 0; c < 3; ++c) {
+      const __m256d column[2] = {_mm256_unpacklo_pd(pairs[c][0], pairs[c][1]),
+                                 _mm256_unpackhi_pd(pairs[c][0], pairs[c][1])};
+      for (int h = 0; h < 2; ++h) {
+        double* o = out[2 * c + h] + i;
+        _mm256_storeu_pd(o, _mm256_add_pd(add ? _mm256_loadu_pd(o) : _mm256_setzero_pd(), column[h]));
+      }
+    }
+    for (int k = 0; k < 6; ++k) _mm256_storeu_pd(f + 4 * k, _mm256_setzero_pd());
+  }
+  passes::take_sums<add>(sums, i, end, out);
+}
+}  // namespace
+
+CENTRIDEM_AVX2_TARGET void take_sums_avx2(double* sums, std::size_t begin, std::size_t end, double* const* out, bool add) {
+  if (add) take_sums<true>(sums, begin, end, out);
+  else take_sums<false>(sums, begin, end, out);
+}
+
 namespace {
 
 // Stores the lanes of v that `move` picks (a compress_table row) at `at`, in order.
@@ -103,12 +150,15 @@ CENTRIDEM_AVX2_TARGET inline void put(std::uint32_t* at, __m128i v, __m128i move
 
 // The entries [s, s + 4) of the batch, whose pairs are (owners[q], partners[q]) with damping
 // damping[q] (q < 4, those past `valid`'s bits being padding): their separations, as
-// passes::separations works them out, and those in contact appended to the batch's front at
-// b.count, in order, setting b.entry as the portable compaction does. Each particle's sphere is one load; the four
-// entries' (x_j - x_i, y_j - y_i, z_j - z_i, r_j + r_i) are then transposed into columns.
-CENTRIDEM_AVX2_TARGET inline void separate_block(const double* spheres, const std::uint32_t* owners,
-                                                 const std::uint32_t* partners, const contact::Damping* damping,
-                                                 std::size_t s, unsigned valid, const __m256d* wrap, ContactBatch& b) {
+// passes::separations works them out, and those in contact written to the batch's columns
+// from m on, in order, setting b.entry as the portable compaction does. Returns how many were.
+// Each particle's sphere is one load; the four entries' (x_j - x_i, y_j - y_i, z_j - z_i,
+// r_j + r_i) are then transposed into columns. (The caller keeps the count: in b.count, every
+// store here would make the next block's wait for it to be read back.)
+CENTRIDEM_AVX2_TARGET inline unsigned separate_block(const double* spheres, const std::uint32_t* owners,
+                                                     const std::uint32_t* partners, const contact::Damping* damping,
+                                                     std::size_t s, unsigned valid, const __m256d* wrap,
+                                                     std::size_t m, ContactBatch& b) {
   // r_j - (-r_i) is r_j + r_i exactly, and addition commutes: the portable pass's reach.
   const __m256d negate_radius = _mm256_setr_pd(0.0, 0.0, 0.0, -0.0);
   __m256d d[4], columns[4];
@@ -129,7 +179,6 @@ CENTRIDEM_AVX2_TARGET inline void separate_block(const double* spheres, const st
   const unsigned k = static_cast<unsigned>(_mm256_movemask_pd(touching)) & valid;
   const __m256i move_doubles = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.doubles[k]));
   const __m128i move_words = _mm_load_si128(reinterpret_cast<const __m128i*>(compress_table.words[k]));
-  const std::size_t m = b.count;
   put(b.dx + m, columns[0], move_doubles);
   put(b.dy + m, columns[1], move_doubles);
   put(b.dz + m, columns[2], move_doubles);
@@ -141,7 +190,7 @@ CENTRIDEM_AVX2_TARGET inline void separate_block(const double* spheres, const st
   put(b.i + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(owners)), move_words);
   put(b.j + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(partners)), move_words);
   put(b.entry + m, _mm_add_epi32(_mm_set1_epi32(static_cast<int>(s)), _mm_setr_epi32(0, 1, 2, 3)), move_words);
-  b.count += static_cast<std::size_t>(__builtin_popcount(k));
+  return static_cast<unsigned>(__builtin_popcount(k));
 }
 
 }  // namespace
@@ -156,9 +205,8 @@ CENTRIDEM_AVX2_TARGET void evaluate_avx2(const Particles& p, const Box& box, con
   const std::uint32_t* owners = list.owners + first;
   const std::uint32_t* partners = list.partners + first;
   const contact::Damping* damping = list.damping + first;
-  b.count = 0;
-  std::size_t s = 0;
-  for (; s + 4 <= size; s += 4) separate_block(spheres, owners + s, partners + s, damping + s, s, 0xfu, wrap, b);
+  std::size_t m = 0, s = 0;
+  for (; s + 4 <= size; s += 4) m += separate_block(spheres, owners + s, partners + s, damping + s, s, 0xfu, wrap, m, b);
   if (s < size) {
     // The last entries, padded with copies of the first of them to a block of 4.
     std::uint32_t own[4], part[4];
@@ -169,8 +217,9 @@ CENTRIDEM_AVX2_TARGET void evaluate_avx2(const Particles& p, const Box& box, con
       part[q] = partners[e];
       damp[q] = damping[e];
     }
-    separate_block(spheres, own, part, damp, s, (1u << (size - s)) - 1u, wrap, b);
+    m += separate_block(spheres, own, part, damp, s, (1u << (size - s)) - 1u, wrap, m, b);
   }
+  b.count = m;
   passes::contact_forces<true>(p, mat, b);
 }
 

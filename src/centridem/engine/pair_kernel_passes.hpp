@@ -16,6 +16,8 @@ namespace centridem::kernel {
 void evaluate_avx2(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                    std::size_t size, ContactBatch&);
 void add_forces_avx2(const ContactBatch&, double* sums);
+void place_spheres_avx2(const Particles&, std::size_t begin, std::size_t end, Sphere* spheres);
+void take_sums_avx2(double* sums, std::size_t begin, std::size_t end, double* const* out, bool add);
 }  // namespace centridem::kernel
 #endif
 
@@ -149,6 +151,24 @@ template <bool Compacted>
   }
   b.count = m;
   contact_forces<false>(p, mat, b);
+}
+
+// spheres[i] for the particles [begin, end).
+inline void place_spheres(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {
+  for (std::size_t i = begin; i < end; ++i) spheres[i] = {p.x[i], p.y[i], p.z[i], p.radius[i]};
+}
+
+// kernel::take_sums for the particles [begin, end).
+template <bool add>
+[[gnu::always_inline]] inline void take_sums(double* __restrict sums, std::size_t begin, std::size_t end,
+                                             double* const* out) {
+  for (std::size_t i = begin; i < end; ++i) {
+    double* f = sums + 6 * i;
+    for (int c = 0; c < 6; ++c) {
+      out[c][i] = (add ? out[c][i] : 0.0) + f[c];
+      f[c] = 0.0;
+    }
+  }
 }
 
 // The contacts [first, b.count) of the batch added to sums (6 per particle), in order.
