@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < repeats; ++r) {
       System s = start;
       Engine engine(s, c.run.skin_d * c.material.diameter);
+      engine.reorder();  // in this build's spatial order from the first step
       const auto t0 = std::chrono::steady_clock::now();
       engine.run(steps);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

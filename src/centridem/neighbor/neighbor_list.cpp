@@ -241,8 +241,32 @@ void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
 #pragma omp barrier
 }
 
+// The grid's cells taken with the longest periodic direction slowest (z on a tie, as in the
+// search grid's own order): the blocks of a thread team are then slabs across that
+// direction, as thick as they can be, and the fewest particles have partners in another
+// thread's block, whose data moves between the cores' caches every step (docs/performance.md,
+// session 10). Within a cell, the particles' index order (counting sort): deterministic.
 std::vector<std::uint32_t> NeighborList::spatial_order(const Particles& p, const Box& box) const {
-  return Grid(p, box, cutoff(p)).members;
+  const Grid grid(p, box, cutoff(p));
+  const Vec3 L = box.length();
+  const std::array<double, 3> len{L.x, L.y, L.z};
+  int slowest = 2;
+  for (int d : {0, 1})
+    if (box.periodic[d] && (!box.periodic[slowest] || len[d] > len[slowest])) slowest = d;
+  // Then y, the height, then the remaining direction fastest.
+  const int middle = slowest == 1 ? 2 : 1, fastest = 3 - slowest - middle;
+  const auto& cells = grid.cells;
+  std::vector<std::uint32_t> key(p.size()), start(grid.start.size(), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::uint32_t c = grid.cell_of[i];
+    const std::array<std::size_t, 3> at{c % cells[0], (c / cells[0]) % cells[1], c / (static_cast<std::size_t>(cells[0]) * cells[1])};
+    key[i] = static_cast<std::uint32_t>((at[slowest] * cells[middle] + at[middle]) * cells[fastest] + at[fastest]);
+    ++start[key[i] + 1];
+  }
+  for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> order(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) order[start[key[i]]++] = static_cast<std::uint32_t>(i);
+  return order;
 }
 
 // Cells of at least the cutoff in each direction; particles listed cell by cell (counting

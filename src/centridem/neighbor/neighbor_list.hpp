@@ -108,8 +108,10 @@ class NeighborList {
   // (0 <= margin < skin); margin 0: a pair in contact.
   bool stale(const Drift& d, double margin = 0) const { return may_have_closed(d, skin_, margin, r_max_); }
   double largest_radius() const { return r_max_; }  // m, at the last build
-  // The particles in cell order (z, y, x of the search grid): neighbours in space become
-  // neighbours in memory, which keeps the force loop in cache.
+  // The particles cell by cell of the search grid, the longest periodic direction slowest,
+  // then y, then the third (the chute: x, y, z): neighbours in space become neighbours in
+  // memory, which keeps the force loop in cache, and a thread team's blocks are the thickest
+  // slabs the box allows.
   std::vector<std::uint32_t> spatial_order(const Particles&, const Box&) const;
   // Builds the list. Called by every thread t of an OpenMP team of T (or by one caller with
   // the defaults), each searching the partners of its block of particles; it synchronises
