@@ -77,16 +77,7 @@ std::vector<Isa> tuning_candidates() {
   return {isas.back()};
 }
 
-namespace {
-bool cpu_has_avx2() {
-#if defined(CENTRIDEM_KERNEL_AVX2)
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-#else
-  return false;
-#endif
-}
-}  // namespace
+using simd::cpu_has_avx2;
 
 // These two only move numbers: every variant gives the same bits, whichever the kernel runs.
 void place_spheres(const Particles& p, std::size_t begin, std::size_t end, Sphere* spheres) {

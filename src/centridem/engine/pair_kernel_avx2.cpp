@@ -18,28 +18,7 @@ namespace centridem::kernel {
 
 namespace {
 
-// For each 4-bit mask of a block's entries in contact: the 32-bit lanes that bring their
-// doubles (lanes 2e and 2e + 1 for entry e) to the front, in order, and the 32-bit indices
-// (lane e) likewise. Lanes past the mask's count are don't-cares (they repeat entry 0).
-struct CompressTable {
-  alignas(32) std::int32_t doubles[16][8];
-  alignas(16) std::int32_t words[16][4];
-};
-constexpr CompressTable make_compress_table() {
-  CompressTable t{};
-  for (int mask = 0; mask < 16; ++mask) {
-    int n = 0;
-    for (int e = 0; e < 4; ++e) {
-      if (!(mask >> e & 1)) continue;
-      t.doubles[mask][2 * n] = 2 * e;
-      t.doubles[mask][2 * n + 1] = 2 * e + 1;
-      t.words[mask][n] = e;
-      ++n;
-    }
-  }
-  return t;
-}
-constexpr CompressTable compress_table = make_compress_table();
+using simd::compress_table;
 
 // out[q] = (a[q], b[q], c[q], d[q]) for four rows of four.
 CENTRIDEM_AVX2_TARGET inline void transpose(__m256d a, __m256d b, __m256d c, __m256d d, __m256d* out) {

@@ -6,11 +6,11 @@
 // sets to the default one.
 #include <cmath>
 
+#include "centridem/core/simd.hpp"
 #include "centridem/engine/pair_kernel.hpp"
 
-#if defined(__x86_64__)
+#if defined(CENTRIDEM_HAS_AVX2_TARGET)
 #define CENTRIDEM_KERNEL_AVX2 1
-#define CENTRIDEM_AVX2_TARGET __attribute__((target("avx2")))
 namespace centridem::kernel {
 // pair_kernel_avx2.cpp.
 void evaluate_avx2(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,

@@ -3,8 +3,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
+#include "centridem/core/simd.hpp"
 #include "centridem/core/vector_clones.hpp"
+
+#if defined(CENTRIDEM_HAS_AVX2_TARGET)
+#include <immintrin.h>
+#endif
 
 namespace centridem {
 
@@ -298,11 +304,13 @@ NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
   for (std::size_t c = 0; c < n_cells; ++c) start[c + 1] += start[c];
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
   for (std::size_t i = 0; i < n; ++i) members[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-  x.resize(n);
-  y.resize(n);
-  z.resize(n);
-  radius.resize(n);
-  fixed.resize(n);
+  // Padded: the candidate test reads runs in blocks of 4 and drops the lanes past a run's end.
+  members.resize(n + padding);
+  x.resize(n + padding);
+  y.resize(n + padding);
+  z.resize(n + padding);
+  radius.resize(n + padding);
+  fixed.resize(n + padding);
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t i = members[k];
     x[k] = p.x[i];
@@ -312,6 +320,54 @@ NeighborList::Grid::Grid(const Particles& p, const Box& box, double cutoff) {
     fixed[k] = p.fixed[i];
   }
 }
+
+#if defined(CENTRIDEM_HAS_AVX2_TARGET)
+// The scalar candidate test of find_partners, on 4 of the grid's copies at a time, the kept
+// ones packed to the front and stored (4 words at `found`, of which the kept count). The same
+// arithmetic in the same order, so the same pairs.
+CENTRIDEM_AVX2_TARGET std::uint32_t* NeighborList::near_partners_avx2(const Grid& grid, const Candidates& c,
+                                                                     std::uint32_t begin, std::uint32_t end,
+                                                                     std::uint32_t* found) {
+  const __m256d xi = _mm256_set1_pd(c.x), yi = _mm256_set1_pd(c.y), zi = _mm256_set1_pd(c.z);
+  const __m256d reach_i = _mm256_set1_pd(c.reach);
+  const __m256d half[3] = {_mm256_set1_pd(c.half.x), _mm256_set1_pd(c.half.y), _mm256_set1_pd(c.half.z)};
+  const __m256d minus_half[3] = {_mm256_set1_pd(-c.half.x), _mm256_set1_pd(-c.half.y), _mm256_set1_pd(-c.half.z)};
+  const __m256d length[3] = {_mm256_set1_pd(c.length.x), _mm256_set1_pd(c.length.y), _mm256_set1_pd(c.length.z)};
+  // owns(i, j, n) for 32-bit indices: ahead = j - i (+ n if j < i); 2 ahead < n, or 2 ahead
+  // == n and i < j.
+  const __m128i i = _mm_set1_epi32(static_cast<int>(c.i)), n = _mm_set1_epi32(static_cast<int>(c.n));
+  const __m128i fixed_i = _mm_set1_epi32(c.fixed ? -1 : 0);
+  for (std::uint32_t k = begin; k < end; k += 4) {
+    const __m128i j = _mm_loadu_si128(reinterpret_cast<const __m128i*>(grid.members.data() + k));
+    const __m128i behind = _mm_cmpgt_epi32(i, j);
+    const __m128i ahead2 = _mm_slli_epi32(_mm_add_epi32(_mm_sub_epi32(j, i), _mm_and_si128(behind, n)), 1);
+    const __m128i owned =
+        _mm_andnot_si128(_mm_cmpeq_epi32(j, i),
+                         _mm_or_si128(_mm_cmpgt_epi32(n, ahead2), _mm_andnot_si128(behind, _mm_cmpeq_epi32(ahead2, n))));
+    std::int32_t fixed4;
+    std::memcpy(&fixed4, grid.fixed.data() + k, 4);
+    const __m128i fixed_j = _mm_cmpgt_epi32(_mm_cvtepu8_epi32(_mm_cvtsi32_si128(fixed4)), _mm_setzero_si128());
+    const __m128i keep_pair = _mm_andnot_si128(_mm_and_si128(fixed_i, fixed_j), owned);
+    const __m256d xyz[3] = {_mm256_sub_pd(_mm256_loadu_pd(grid.x.data() + k), xi),
+                            _mm256_sub_pd(_mm256_loadu_pd(grid.y.data() + k), yi),
+                            _mm256_sub_pd(_mm256_loadu_pd(grid.z.data() + k), zi)};
+    __m256d d[3];
+    for (int a = 0; a < 3; ++a) {  // Box::nearest_wrapped_image
+      const __m256d v = _mm256_blendv_pd(xyz[a], _mm256_sub_pd(xyz[a], length[a]), _mm256_cmp_pd(xyz[a], half[a], _CMP_GT_OQ));
+      d[a] = _mm256_blendv_pd(v, _mm256_add_pd(v, length[a]), _mm256_cmp_pd(v, minus_half[a], _CMP_LT_OQ));
+    }
+    const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])), _mm256_mul_pd(d[2], d[2]));
+    const __m256d reach = _mm256_add_pd(reach_i, _mm256_loadu_pd(grid.radius.data() + k));
+    const unsigned near = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(reach, reach), _CMP_LT_OQ)));
+    const unsigned valid = end - k >= 4 ? 0xfu : (1u << (end - k)) - 1u;
+    const unsigned keep = near & valid & static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(keep_pair)));
+    const __m128i move = _mm_load_si128(reinterpret_cast<const __m128i*>(simd::compress_table.words[keep]));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(found), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(j), move)));
+    found += __builtin_popcount(keep);
+  }
+  return found;
+}
+#endif
 
 void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t i,
                                  std::vector<std::uint32_t>& out) const {
@@ -376,17 +432,25 @@ void NeighborList::find_partners(const Particles& p, const Box& box, std::size_t
         add_run(row, cx - 1, cx + 1);
       }
     }
-  out.resize(first + candidates);
+  out.resize(first + candidates + Grid::padding);  // the vector test stores 4 at a time
   std::uint32_t* found = out.data() + first;
-  for (int r = 0; r < run_count; ++r)
-    for (std::uint32_t k = runs[r][0]; k < runs[r][1]; ++k) {
-      const std::uint32_t j = grid.members[k];
-      const bool both_fixed = fixed_i && grid.fixed[k];
-      const unsigned keep = static_cast<unsigned>(owns(i, j, n)) & static_cast<unsigned>(!both_fixed) &
-                            static_cast<unsigned>(near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k]));
-      *found = j;
-      found += keep;
-    }
+#if defined(CENTRIDEM_HAS_AVX2_TARGET)
+  if (simd::cpu_has_avx2()) {
+    const Candidates c{xi, yi, zi, reach_i, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n), fixed_i, half, L};
+    for (int r = 0; r < run_count; ++r) found = near_partners_avx2(grid, c, runs[r][0], runs[r][1], found);
+  } else
+#endif
+  {
+    for (int r = 0; r < run_count; ++r)
+      for (std::uint32_t k = runs[r][0]; k < runs[r][1]; ++k) {
+        const std::uint32_t j = grid.members[k];
+        const bool both_fixed = fixed_i && grid.fixed[k];
+        const unsigned keep = static_cast<unsigned>(owns(i, j, n)) & static_cast<unsigned>(!both_fixed) &
+                              static_cast<unsigned>(near(grid.x[k], grid.y[k], grid.z[k], grid.radius[k]));
+        *found = j;
+        found += keep;
+      }
+  }
   out.resize(static_cast<std::size_t>(found - out.data()));
   // Sorted partners make the force summation order independent of the cell layout.
   std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());

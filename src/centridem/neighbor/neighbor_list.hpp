@@ -129,6 +129,7 @@ class NeighborList {
 
  private:
   struct Grid {
+    static constexpr std::size_t padding = 3;  // entries past the members' end, for reads of 4
     Grid(const Particles&, const Box&, double cutoff);
     std::array<int, 3> cells{};
     std::vector<std::uint32_t> cell_of, start, members;
@@ -140,6 +141,17 @@ class NeighborList {
   // Appends the partners j that particle i owns, in increasing order, to `out`: from the
   // grid when there is one, else from all particles.
   void find_partners(const Particles&, const Box&, std::size_t i, std::vector<std::uint32_t>& out) const;
+  // Particle i as find_partners tests candidates against it: its centre, radius + skin,
+  // index, the particle count, whether it is fixed, and the box's image half-lengths and lengths.
+  struct Candidates {
+    double x, y, z, reach;
+    std::uint32_t i, n;
+    bool fixed;
+    Vec3 half, length;
+  };
+  // Appends to `found` the members [begin, end) of the grid that particle c.i owns and is near.
+  static std::uint32_t* near_partners_avx2(const Grid&, const Candidates& c, std::uint32_t begin, std::uint32_t end,
+                                           std::uint32_t* found);
 
   double skin_;
   double r_max_ = 0;
