@@ -227,7 +227,7 @@ void Engine::shortlist(int t, int T) {
 }
 
 void Engine::refresh() {
-  place_all_spheres();
+  index_particles();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     rebuild_neighbors(t, T);
@@ -239,14 +239,18 @@ void Engine::refresh() {
   });
 }
 
-void Engine::place_all_spheres() {
-  spheres_.resize(sys_.particles.size());
-  kernel::place_spheres(sys_.particles, 0, sys_.particles.size(), spheres_.data());
+void Engine::index_particles() {
+  const Particles& p = sys_.particles;
+  spheres_.resize(p.size());
+  kernel::place_spheres(p, 0, p.size(), spheres_.data());
+  fixed_.clear();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.fixed[i]) fixed_.push_back(static_cast<std::uint32_t>(i));
 }
 
 void Engine::reorder() {
   sys_.particles.permute(neighbors_.spatial_order(sys_.particles, sys_.box));
-  place_all_spheres();
+  index_particles();
   rebuild_neighbors(0, 1);
   shortlist(0, 1);
 }
@@ -264,8 +268,8 @@ std::size_t Engine::shortlist_entries() const {
 // their sums); everything else a thread does touches only its own block of particles.
 void Engine::run(long long steps) {
   // Each step places its particles' spheres as it moves them; particles added since the last
-  // step only need the room.
-  spheres_.resize(sys_.particles.size());
+  // step need theirs, and their places in fixed_.
+  if (spheres_.size() != sys_.particles.size()) index_particles();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
     for (long long s = 0; s < steps; ++s) advance(t, T, s > 0);
@@ -309,7 +313,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
     if (reorder_now) {
       p.permute(neighbors_.spatial_order(p, sys_.box));
-      place_all_spheres();
+      index_particles();
     }
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
     const NeighborList::Drift drift = merged_drift();
@@ -417,10 +421,9 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
   // The force on the base is the pair forces on its fixed particles; theirs are then zeroed,
   // since fixed particles never move and their entries would only mislead.
   Vec3 on_base{};
-  for (std::size_t i = begin; i < end; ++i) {
-    if (!p.fixed[i]) continue;
-    on_base += Vec3{sums[0][i], sums[1][i], sums[2][i]};
-    for (double* f : sums) f[i] = 0.0;
+  for (auto k = std::lower_bound(fixed_.begin(), fixed_.end(), begin); k != fixed_.end() && *k < end; ++k) {
+    on_base += Vec3{sums[0][*k], sums[1][*k], sums[2][*k]};
+    for (double* f : sums) f[*k] = 0.0;
   }
   const std::size_t chunks = (end - begin + wall_chunk - 1) / wall_chunk;
   const bool cleared = mine.wall_clearance.size() == sys_.walls.size() * chunks && wall_approach_.size() == sys_.walls.size();

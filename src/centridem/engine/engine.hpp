@@ -67,7 +67,8 @@ class Engine {
   // Builds the neighbour list and the damping coefficients of its pairs; called by every
   // thread t of the team of T.
   void rebuild_neighbors(int t, int T);
-  void place_all_spheres();  // spheres_ anew for every particle
+  // spheres_ and fixed_ anew, after the particles were permuted, added or changed.
+  void index_particles();
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
@@ -111,6 +112,7 @@ class Engine {
   // Every particle's centre and radius at the current positions, as the kernel reads them:
   // each thread places its block after moving it, and a reordering places them all.
   std::vector<kernel::Sphere> spheres_;
+  std::vector<std::uint32_t> fixed_;  // the fixed particles, in increasing order
   std::vector<ThreadForces> buffers_;
   std::vector<NeighborList::Drift> drift_;  // per thread: its block's, since the shortlists or the list
   // Per thread: its block's displacements by layer of height, gathered with its drift every
