@@ -119,8 +119,11 @@ class Engine {
   // layer_interval steps. Merged, they make the profile later steps' drifts are measured
   // against, stretched in proportion to the time since the shortlists (a mean flow's
   // displacements grow so; and any profile bounds the closing, an older one only less
-  // tightly). This spares a second pass per step, and most of the gathering.
-  static constexpr long layer_interval = 4;
+  // tightly). This spares a second pass per step, and most of the gathering. The first
+  // gathering, one step after the shortlists, already predicts a steady flow's later profiles:
+  // gathering every 4, 8 or 16 steps made the same shortlists on the study's chute (session
+  // 10), and every 16 is the cheapest.
+  static constexpr long layer_interval = 16;
   std::vector<NeighborList::Layers> layers_;
   NeighborList::Profile gathered_profile_, list_profile_;
   // The gathered profile at the particles' heights at the shortlists' making (each thread
