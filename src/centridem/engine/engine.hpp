@@ -72,7 +72,8 @@ class Engine {
 
   // One thread's share of the pair forces and torques, six numbers per particle side by
   // side (fx, fy, fz, tx, ty, tz): adding to a partner j touches one cache line, not six.
-  struct ThreadForces {
+  // Cache-line aligned, so that no two threads' counters share a line.
+  struct alignas(64) ThreadForces {
     std::vector<double> sums;
     // The particles this thread's pairs add to, [first, first + span) on the ring of n
     // particles: its block and the partners beyond its end. Set at each list build.

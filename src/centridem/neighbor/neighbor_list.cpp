@@ -219,7 +219,7 @@ void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
     found_.resize(static_cast<std::size_t>(T));
   }
   const std::size_t begin = n * t / T, end = n * (t + 1) / T;
-  std::vector<std::uint32_t>& mine = found_[t];
+  std::vector<std::uint32_t>& mine = found_[t].partners;
   mine.clear();
   for (std::size_t i = begin; i < end; ++i) {
     const std::size_t before = mine.size();

@@ -160,7 +160,12 @@ class NeighborList {
   // Scratch of a build: the search grid (none for the all-pairs search of small boxes) and
   // each thread's partners, in its block's order.
   std::optional<Grid> grid_;
-  std::vector<std::vector<std::uint32_t>> found_;
+  // (A cache line each: the threads resize theirs for every particle, and two vectors'
+  // headers side by side would have the cores take the line from each other every time.)
+  struct alignas(64) Found {
+    std::vector<std::uint32_t> partners;
+  };
+  std::vector<Found> found_;
   std::vector<double> x0_, y0_, z0_;  // positions at the last build
 };
 
