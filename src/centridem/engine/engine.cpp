@@ -272,7 +272,8 @@ void Engine::run(long long steps) {
   if (spheres_.size() != sys_.particles.size()) index_particles();
   in_team(prepare_team(), [&](int t, int T) {
     if (t == 0) team_ = T;
-    for (long long s = 0; s < steps; ++s) advance(t, T, s > 0);
+    // Each step's closing kick is done by the next step's opening, but for the last one's.
+    for (long long s = 0; s < steps; ++s) advance(t, T, s > 0, s + 1 == steps);
   });
   if (steps > 0) base_force_sum_ += base_force();
 }
@@ -284,12 +285,14 @@ Vec3 Engine::take_base_force_sum() {
 }
 
 // Thread t's part of a step: half kick, half Coriolis rotation, drift, half rotation, forces
-// at the new positions, half kick (PHYSICS.md section 3).
-void Engine::advance(int t, int T, bool add_previous_base_force) {
+// at the new positions, half kick (PHYSICS.md section 3). After a step within the run, the
+// previous step's closing half kick (within_run) is done by this one's opening, and this
+// one's only when it closes the run. Nothing reads the velocities in between.
+void Engine::advance(int t, int T, bool within_run, bool closes_run) {
   Particles& p = sys_.particles;
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
-  integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end);
+  integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end, within_run);
   kernel::place_spheres(p, b.begin, b.end, spheres_.data());
   const bool shortlisted = shortlist_x_.size() == p.size();
   if (shortlisted) {
@@ -307,7 +310,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
 #pragma omp single
   {
     // The previous step's basal force is complete here, and its buffers not yet reset.
-    if (add_previous_base_force) base_force_sum_ += base_force();
+    if (within_run) base_force_sum_ += base_force();
     // Reordering on a fixed schedule of steps (not at list rebuilds, whose timing depends on
     // when the list was last built) keeps a resumed run on the same bits.
     const bool reorder_now = p.size() > 64 && (sys_.step + 1) % reorder_interval == 0;
@@ -366,7 +369,7 @@ void Engine::advance(int t, int T, bool add_previous_base_force) {
   pair_forces(t);
 #pragma omp barrier
   sum_forces(t, b.begin, b.end);
-  integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
+  if (closes_run) integrator::kick(p, sys_.field, half_dt, b.begin, b.end);
 }
 
 // Each thread sums the pair forces of its block of particles (as i) into its own buffer;

@@ -56,7 +56,7 @@ class Engine {
 
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
-  void advance(int t, int T, bool add_previous_base_force);
+  void advance(int t, int T, bool within_run, bool closes_run);
   // Thread t's shortlist of its block's list entries, anew from the current positions.
   void shortlist(int t, int T);
   void pair_forces(int t);

@@ -72,9 +72,11 @@ Turn half_step_turn(const Field& f, double dt) {
 }
 
 // The stages kick, turn, drift, turn of one particle in turn: each particle's arithmetic is
-// exactly that of the separate stages, in one pass over the arrays. (The periodic wrap is a
-// loop of its own: its rare branch would stop the vectorisation.)
-template <bool rotating, bool coriolis>
+// exactly that of the separate stages, in one pass over the arrays. With `closing`, the
+// previous step's closing kick comes first, from the same forces at the same place, so that
+// the two kicks between one step's forces and the next step's drift cost one pass, not two.
+// (The periodic wrap is a loop of its own: its rare branch would stop the vectorisation.)
+template <bool rotating, bool coriolis, bool closing>
 [[gnu::always_inline]] inline void opening_loop(const Arrays a, const Field& field, double h, double dt, const Turn turn,
                                                 std::size_t begin, std::size_t end) {
   const Field f = field;
@@ -83,12 +85,15 @@ template <bool rotating, bool coriolis>
     const double hi = still ? 0.0 : h, dti = still ? 0.0 : dt;
     const double x = a.x[i], y = a.y[i], z = a.z[i];
     const Vec3 acc = rotating ? f.rotating_acceleration(Vec3{x, y, z}) : f.uniform + f.g_extra;
-    double vx = a.vx[i] + hi * (a.fx[i] * a.inv_mass[i] + acc.x);
-    double vy = a.vy[i] + hi * (a.fy[i] * a.inv_mass[i] + acc.y);
-    const double vz = a.vz[i] + hi * (a.fz[i] * a.inv_mass[i] + acc.z);
-    double wx = a.wx[i] + hi * a.tx[i] * a.inv_inertia[i];
-    double wy = a.wy[i] + hi * a.ty[i] * a.inv_inertia[i];
-    const double wz = a.wz[i] + hi * a.tz[i] * a.inv_inertia[i];
+    double vx = a.vx[i], vy = a.vy[i], vz = a.vz[i], wx = a.wx[i], wy = a.wy[i], wz = a.wz[i];
+    for (int kick = closing ? 0 : 1; kick < 2; ++kick) {
+      vx += hi * (a.fx[i] * a.inv_mass[i] + acc.x);
+      vy += hi * (a.fy[i] * a.inv_mass[i] + acc.y);
+      vz += hi * (a.fz[i] * a.inv_mass[i] + acc.z);
+      wx += hi * a.tx[i] * a.inv_inertia[i];
+      wy += hi * a.ty[i] * a.inv_inertia[i];
+      wz += hi * a.tz[i] * a.inv_inertia[i];
+    }
     const double c1 = still ? 1.0 : turn.cv, s1 = still ? 0.0 : turn.sv;
     const double c2 = still ? 1.0 : turn.cw, s2 = still ? 0.0 : turn.sw;
     if (coriolis) {
@@ -107,18 +112,18 @@ template <bool rotating, bool coriolis>
   }
 }
 
-CENTRIDEM_VECTOR_CLONES void opening_uniform(const Arrays a, const Field& f, double h, double dt, const Turn turn,
-                                             std::size_t begin, std::size_t end) {
-  opening_loop<false, false>(a, f, h, dt, turn, begin, end);
-}
-CENTRIDEM_VECTOR_CLONES void opening_centrifugal(const Arrays a, const Field& f, double h, double dt, const Turn turn,
-                                                 std::size_t begin, std::size_t end) {
-  opening_loop<true, false>(a, f, h, dt, turn, begin, end);
-}
-CENTRIDEM_VECTOR_CLONES void opening_coriolis(const Arrays a, const Field& f, double h, double dt, const Turn turn,
-                                              std::size_t begin, std::size_t end) {
-  opening_loop<true, true>(a, f, h, dt, turn, begin, end);
-}
+#define CENTRIDEM_OPENING(name, rotating, coriolis, closing)                                                 \
+  CENTRIDEM_VECTOR_CLONES void name(const Arrays a, const Field& f, double h, double dt, const Turn turn,    \
+                                    std::size_t begin, std::size_t end) {                                   \
+    opening_loop<rotating, coriolis, closing>(a, f, h, dt, turn, begin, end);                              \
+  }
+CENTRIDEM_OPENING(opening_uniform, false, false, false)
+CENTRIDEM_OPENING(opening_centrifugal, true, false, false)
+CENTRIDEM_OPENING(opening_coriolis, true, true, false)
+CENTRIDEM_OPENING(closing_opening_uniform, false, false, true)
+CENTRIDEM_OPENING(closing_opening_centrifugal, true, false, true)
+CENTRIDEM_OPENING(closing_opening_coriolis, true, true, true)
+#undef CENTRIDEM_OPENING
 
 // Whether every c[i] of [begin, end) lies in [lo, hi), which is where Box::wrap_coordinate
 // leaves a coordinate as it is. One vector loop of reductions.
@@ -132,14 +137,16 @@ CENTRIDEM_VECTOR_CLONES bool all_within(const double* __restrict c, std::size_t 
 
 }  // namespace
 
-void opening(Particles& p, const Field& f, const Box& box, double dt, std::size_t begin, std::size_t end) {
+void opening(Particles& p, const Field& f, const Box& box, double dt, std::size_t begin, std::size_t end,
+             bool close_previous) {
   const Turn turn = half_step_turn(f, dt);
+  const Arrays a(p);
   if (f.velocity_rotation_rate() != 0.0)
-    opening_coriolis(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
+    (close_previous ? closing_opening_coriolis : opening_coriolis)(a, f, 0.5 * dt, dt, turn, begin, end);
   else if (f.rotating())
-    opening_centrifugal(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
+    (close_previous ? closing_opening_centrifugal : opening_centrifugal)(a, f, 0.5 * dt, dt, turn, begin, end);
   else
-    opening_uniform(Arrays(p), f, 0.5 * dt, dt, turn, begin, end);
+    (close_previous ? closing_opening_uniform : opening_uniform)(a, f, 0.5 * dt, dt, turn, begin, end);
   // Few particles cross a face in a step, and most steps none: a vector pass finds the
   // chunks that hold one, and only theirs are wrapped.
   constexpr std::size_t chunk = 256;
