@@ -82,6 +82,16 @@ inline void visit_wall(const System& sys, const PlaneWall& w, std::size_t i, Vis
   visit_touching_wall(sys, w, i, gap, visit);
 }
 
+// Whether any variant the threads may run reads the sphere records: only then are they
+// written, a pass over the particles every step.
+bool kernel_reads_spheres() {
+  static const bool reads = [] {
+    const auto candidates = kernel::tuning_candidates();
+    return std::any_of(candidates.begin(), candidates.end(), kernel::reads_spheres);
+  }();
+  return reads;
+}
+
 // The wall tests work in chunks of this many particles, so that a particle touching a wall
 // (in the study, one that sits in a gap of the rough base, on the plane beneath) keeps
 // only its own chunk under test.
@@ -242,7 +252,7 @@ void Engine::refresh() {
 void Engine::index_particles() {
   const Particles& p = sys_.particles;
   spheres_.resize(p.size());
-  kernel::place_spheres(p, 0, p.size(), spheres_.data());
+  if (kernel_reads_spheres()) kernel::place_spheres(p, 0, p.size(), spheres_.data());
   fixed_.clear();
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.fixed[i]) fixed_.push_back(static_cast<std::uint32_t>(i));
@@ -293,7 +303,7 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
   const Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end, within_run);
-  kernel::place_spheres(p, b.begin, b.end, spheres_.data());
+  if (kernel_reads_spheres()) kernel::place_spheres(p, b.begin, b.end, spheres_.data());
   const bool shortlisted = shortlist_x_.size() == p.size();
   if (shortlisted) {
     if (gather_layers_) clear_layers(t);

@@ -111,7 +111,8 @@ class Engine {
   NeighborList neighbors_;
   std::vector<contact::Damping> pair_damping_;  // per list entry
   // Every particle's centre and radius at the current positions, as the kernel reads them:
-  // each thread places its block after moving it, and a reordering places them all.
+  // each thread places its block after moving it, and a reordering places them all. Only
+  // when the kernel's variant reads them (kernel::reads_spheres).
   std::vector<kernel::Sphere> spheres_;
   std::vector<std::uint32_t> fixed_;  // the fixed particles, in increasing order
   std::vector<ThreadForces> buffers_;

@@ -77,6 +77,8 @@ std::vector<Isa> tuning_candidates() {
   return {isas.back()};
 }
 
+bool reads_spheres(Isa isa) { return isa == Isa::avx2; }
+
 using simd::cpu_has_avx2;
 
 // These two only move numbers: every variant gives the same bits, whichever the kernel runs.

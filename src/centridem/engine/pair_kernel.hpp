@@ -63,6 +63,8 @@ Isa best_isa();
 // both AVX-512 ones where the CPU has them (whether the hardware's gathers pay depends on the
 // host), else best_isa() alone.
 std::vector<Isa> tuning_candidates();
+// Whether the variant reads PairList::spheres (the others read the particles' arrays).
+bool reads_spheres(Isa);
 
 // Fills the batch with the list entries [first, first + size) (size <= capacity), finds the
 // contacts among them and evaluates their forces.
