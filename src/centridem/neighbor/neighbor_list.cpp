@@ -334,7 +334,8 @@ CENTRIDEM_AVX2_TARGET std::uint32_t* NeighborList::near_partners_avx2(const Grid
   const __m256d minus_half[3] = {_mm256_set1_pd(-c.half.x), _mm256_set1_pd(-c.half.y), _mm256_set1_pd(-c.half.z)};
   const __m256d length[3] = {_mm256_set1_pd(c.length.x), _mm256_set1_pd(c.length.y), _mm256_set1_pd(c.length.z)};
   // owns(i, j, n) for 32-bit indices: ahead = j - i (+ n if j < i); 2 ahead < n, or 2 ahead
-  // == n and i < j.
+  // == n and i < j. (2 ahead fits a signed 32-bit lane for n below 2^30 particles, some
+  // 300 GB of them.)
   const __m128i i = _mm_set1_epi32(static_cast<int>(c.i)), n = _mm_set1_epi32(static_cast<int>(c.n));
   const __m128i fixed_i = _mm_set1_epi32(c.fixed ? -1 : 0);
   for (std::uint32_t k = begin; k < end; k += 4) {
