@@ -259,7 +259,7 @@ std::vector<std::uint32_t> NeighborList::spatial_order(const Particles& p, const
   int slowest = 2;
   for (int d : {0, 1})
     if (box.periodic[d] && (!box.periodic[slowest] || len[d] > len[slowest])) slowest = d;
-  // Then y, the height, then the remaining direction fastest.
+  // Then y, the height (z if y is the slowest), then the remaining direction fastest.
   const int middle = slowest == 1 ? 2 : 1, fastest = 3 - slowest - middle;
   const auto& cells = grid.cells;
   std::vector<std::uint32_t> key(p.size()), start(grid.start.size(), 0);
