@@ -26,6 +26,18 @@ struct Arrays {
         inv_inertia(p.inv_inertia.data()), fixed(p.fixed.data()) {}
 };
 
+// A kick of one particle's velocity v and spin w by hi (0 for a fixed particle): the one
+// definition of the kick, used by the lone kick and by the opening's pass alike.
+[[gnu::always_inline]] inline void kick_one(const Arrays& a, std::size_t i, double hi, const Vec3& acc, Vec3& v,
+                                            Vec3& w) {
+  v.x += hi * (a.fx[i] * a.inv_mass[i] + acc.x);
+  v.y += hi * (a.fy[i] * a.inv_mass[i] + acc.y);
+  v.z += hi * (a.fz[i] * a.inv_mass[i] + acc.z);
+  w.x += hi * a.tx[i] * a.inv_inertia[i];
+  w.y += hi * a.ty[i] * a.inv_inertia[i];
+  w.z += hi * a.tz[i] * a.inv_inertia[i];
+}
+
 // The field is copied: a local the loop's stores cannot reach, so the compiler may keep it in
 // registers and vectorise.
 template <bool rotating>
@@ -34,12 +46,10 @@ template <bool rotating>
   for (std::size_t i = begin; i < end; ++i) {
     const double hi = a.fixed[i] ? 0.0 : h;
     const Vec3 acc = rotating ? f.rotating_acceleration(Vec3{a.x[i], a.y[i], a.z[i]}) : f.uniform + f.g_extra;
-    a.vx[i] += hi * (a.fx[i] * a.inv_mass[i] + acc.x);
-    a.vy[i] += hi * (a.fy[i] * a.inv_mass[i] + acc.y);
-    a.vz[i] += hi * (a.fz[i] * a.inv_mass[i] + acc.z);
-    a.wx[i] += hi * a.tx[i] * a.inv_inertia[i];
-    a.wy[i] += hi * a.ty[i] * a.inv_inertia[i];
-    a.wz[i] += hi * a.tz[i] * a.inv_inertia[i];
+    Vec3 v{a.vx[i], a.vy[i], a.vz[i]}, w{a.wx[i], a.wy[i], a.wz[i]};
+    kick_one(a, i, hi, acc, v, w);
+    a.vx[i] = v.x; a.vy[i] = v.y; a.vz[i] = v.z;
+    a.wx[i] = w.x; a.wy[i] = w.y; a.wz[i] = w.z;
   }
 }
 
@@ -85,30 +95,23 @@ template <bool rotating, bool coriolis, bool closing>
     const double hi = still ? 0.0 : h, dti = still ? 0.0 : dt;
     const double x = a.x[i], y = a.y[i], z = a.z[i];
     const Vec3 acc = rotating ? f.rotating_acceleration(Vec3{x, y, z}) : f.uniform + f.g_extra;
-    double vx = a.vx[i], vy = a.vy[i], vz = a.vz[i], wx = a.wx[i], wy = a.wy[i], wz = a.wz[i];
-    for (int kick = closing ? 0 : 1; kick < 2; ++kick) {
-      vx += hi * (a.fx[i] * a.inv_mass[i] + acc.x);
-      vy += hi * (a.fy[i] * a.inv_mass[i] + acc.y);
-      vz += hi * (a.fz[i] * a.inv_mass[i] + acc.z);
-      wx += hi * a.tx[i] * a.inv_inertia[i];
-      wy += hi * a.ty[i] * a.inv_inertia[i];
-      wz += hi * a.tz[i] * a.inv_inertia[i];
-    }
+    Vec3 v{a.vx[i], a.vy[i], a.vz[i]}, w{a.wx[i], a.wy[i], a.wz[i]};
+    for (int kick = closing ? 0 : 1; kick < 2; ++kick) kick_one(a, i, hi, acc, v, w);
     const double c1 = still ? 1.0 : turn.cv, s1 = still ? 0.0 : turn.sv;
     const double c2 = still ? 1.0 : turn.cw, s2 = still ? 0.0 : turn.sw;
     if (coriolis) {
-      turn_about_z(vx, vy, c1, s1);
-      turn_about_z(wx, wy, c2, s2);
+      turn_about_z(v.x, v.y, c1, s1);
+      turn_about_z(w.x, w.y, c2, s2);
     }
-    a.x[i] = x + dti * vx;
-    a.y[i] = y + dti * vy;
-    a.z[i] = z + dti * vz;
+    a.x[i] = x + dti * v.x;
+    a.y[i] = y + dti * v.y;
+    a.z[i] = z + dti * v.z;
     if (coriolis) {
-      turn_about_z(vx, vy, c1, s1);
-      turn_about_z(wx, wy, c2, s2);
+      turn_about_z(v.x, v.y, c1, s1);
+      turn_about_z(w.x, w.y, c2, s2);
     }
-    a.vx[i] = vx; a.vy[i] = vy; a.vz[i] = vz;
-    a.wx[i] = wx; a.wy[i] = wy; a.wz[i] = wz;
+    a.vx[i] = v.x; a.vy[i] = v.y; a.vz[i] = v.z;
+    a.wx[i] = w.x; a.wy[i] = w.y; a.wz[i] = w.z;
   }
 }
 
