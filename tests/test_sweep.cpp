@@ -153,6 +153,12 @@ TEST(SweepExpansion, PaperSweepIsTheStudysMatrix) {
   EXPECT_EQ(find_case(s, "centrifugal+coriolis_N10_L7")->start_from, "ng_N10");
   EXPECT_EQ(c->start_from, "centrifugal+coriolis_N10_L4");
   EXPECT_EQ(c->start_velocity_scale, 1.0);
+  // With Coriolis at N = 2 and 1 the largest radius starts from the Coriolis flow one N up.
+  EXPECT_EQ(find_case(s, "centrifugal+coriolis_N2_L7")->start_from, "centrifugal+coriolis_N5_L7");
+  EXPECT_DOUBLE_EQ(find_case(s, "centrifugal+coriolis_N2_L7")->start_velocity_scale, std::sqrt(2.0 / 5.0));
+  EXPECT_EQ(find_case(s, "centrifugal+coriolis_N1_L7")->start_from, "centrifugal+coriolis_N2_L7");
+  EXPECT_EQ(find_case(s, "centrifugal+coriolis_N1_L6")->start_from, "centrifugal+coriolis_N1_L7");
+  EXPECT_EQ(find_case(s, "centrifugal_N1_L7")->start_from, "ng_N1");
 
   const auto q = sweep::load_sweep(source_dir / "examples/paper/sweep-quick.toml");
   EXPECT_EQ(q.cases.size(), 21u);
