@@ -157,13 +157,13 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
   Engine engine(s, 0.2 * diameter);
   const NeighborList& nl = engine.neighbors();
   const Particles& p = s.particles;
-  std::vector<contact::Damping> damping;
+  std::vector<double> damping_scale;
   for (std::size_t k = 0; k < nl.owners().size(); ++k)
-    damping.push_back(
-        contact::damping(contact::reduced_mass(p.inv_mass[nl.owners()[k]], p.inv_mass[nl.partners()[k]]), s.material));
+    damping_scale.push_back(contact::damping_scale(
+        contact::reduced_mass(p.inv_mass[nl.owners()[k]], p.inv_mass[nl.partners()[k]]), s.material));
   std::vector<kernel::Sphere> spheres(p.size());
   kernel::place_spheres(p, 0, p.size(), spheres.data());
-  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping.data(), spheres.data()};
+  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping_scale.data(), spheres.data()};
   const std::vector<kernel::Isa> isas = kernel::supported_isas();
   ASSERT_EQ(isas.front(), kernel::Isa::baseline);
   std::cout << "instruction sets compared:";
@@ -199,6 +199,48 @@ TEST(ForceLoop, EveryInstructionSetGivesTheSameBits) {
       ASSERT_EQ(std::bit_cast<std::uint64_t>(sums[v][k]), std::bit_cast<std::uint64_t>(sums[0][k]))
           << kernel::isa_name(isas[v]) << " add_forces, particle " << k / 6 << ", component " << k % 6;
   EXPECT_GT(contacts, 3 * capacity) << "the test must cover several full batches";
+}
+
+// The shortlist read 4 entries at a time from the sphere records (where the CPU has AVX2)
+// keeps the very entries the scalar test over the particles' arrays keeps, in order, with
+// their damping scales: over ranges of every length modulo 4, and periodic images included.
+TEST(ForceLoop, ShortlistFromTheSphereRecordsKeepsTheSameEntries) {
+  const System s = random_packing(11, true, 1200);
+  const double skin = 0.2 * diameter;
+  NeighborList nl(skin);
+  nl.build(s.particles, s.box);
+  const Particles& p = s.particles;
+  std::vector<double> damping_scale;
+  for (std::size_t k = 0; k < list_size(nl); ++k)
+    damping_scale.push_back(static_cast<double>(k) * 1e-3);  // any values: they are only copied
+  std::vector<kernel::Sphere> spheres(p.size());
+  kernel::place_spheres(p, 0, p.size(), spheres.data());
+  const kernel::PairList list{nl.owners().data(), nl.partners().data(), damping_scale.data(), spheres.data()};
+  const std::size_t n = list_size(nl);
+  std::size_t kept_total = 0;
+  for (const std::size_t first : {std::size_t{0}, std::size_t{1}, std::size_t{7}})
+    for (const std::size_t last : {n, n - 1, n - 2, n - 3}) {
+      std::vector<std::uint32_t> owners[2], partners[2];
+      std::vector<double> scales[2];
+      std::size_t kept[2];
+      for (int placed = 0; placed < 2; ++placed) {
+        owners[placed].resize(last - first + 3);
+        partners[placed].resize(last - first + 3);
+        scales[placed].resize(last - first + 3);
+        kept[placed] = kernel::shortlist(p, s.box, list, first, last, 0.25 * skin, placed == 1, owners[placed].data(),
+                                         partners[placed].data(), scales[placed].data());
+      }
+      ASSERT_EQ(kept[1], kept[0]) << "entries [" << first << ", " << last << ")";
+      for (std::size_t k = 0; k < kept[0]; ++k) {
+        ASSERT_EQ(owners[1][k], owners[0][k]) << k;
+        ASSERT_EQ(partners[1][k], partners[0][k]) << k;
+        ASSERT_EQ(scales[1][k], scales[0][k]) << k;
+      }
+      kept_total = kept[0];
+    }
+  // Both outcomes must occur for the comparison to mean anything.
+  EXPECT_GT(kept_total, n / 10);
+  EXPECT_LT(kept_total, n - n / 10);
 }
 
 // Two threads on a sample big enough to share (the team starts at 512 particles). Each

@@ -40,16 +40,18 @@ struct Force {
 };
 
 // The damping coefficients (N s/m) of a pair of reduced mass m_eff (kg): 2 alpha_n sqrt(k m_eff)
-// in the normal direction and 2 alpha_t sqrt(2/7) sqrt(k m_eff) in the tangential one. They
-// depend only on the pair, so the engine works them out once per neighbour-list entry.
+// in the normal direction and 2 alpha_t sqrt(2/7) sqrt(k m_eff) in the tangential one.
 struct Damping {
   double normal, tangential;
 };
-inline Damping damping(double m_eff, const Material& mat) {
-  const double sqrt_km = std::sqrt(mat.stiffness * m_eff);
+// The pair's part of both, sqrt(k m_eff) (kg/s). It depends only on the pair, so the engine
+// works it out once per neighbour-list entry and keeps this one number, not the two.
+inline double damping_scale(double m_eff, const Material& mat) { return std::sqrt(mat.stiffness * m_eff); }
+inline Damping damping_from_scale(double sqrt_km, const Material& mat) {
   // sqrt(2/7) = 0.534522483824848...
   return {2.0 * mat.damping_ratio * sqrt_km, 2.0 * mat.tangential_damping * 0.53452248382484879 * sqrt_km};
 }
+inline Damping damping(double m_eff, const Material& mat) { return damping_from_scale(damping_scale(m_eff, mat), mat); }
 
 // The unit normal from i to j, and the distance (m), from the separation d = x_j - x_i of
 // squared length dist2 > 0: one division, three products.

@@ -92,9 +92,10 @@ bool kernel_reads_spheres() {
   return reads;
 }
 
-// The wall tests work in chunks of this many particles, so that a particle touching a wall
-// (in the study, one that sits in a gap of the rough base, on the plane beneath) keeps
-// only its own chunk under test.
+// When the particles near each wall at the shortlists' making no longer bound those that can
+// touch it, the wall tests work in chunks of this many particles, so that a particle touching
+// a wall (in the study, one that sits in a gap of the rough base, on the plane beneath) keeps
+// only its own chunk under the scalar test.
 constexpr std::size_t wall_chunk = 256;
 
 // m: the furthest any displacement d in the drift's range of components can reach along -n,
@@ -162,13 +163,13 @@ NeighborList::Layers Engine::merged_layers(int T) const {
 }
 
 // Collective over the team, like NeighborList::build: each thread works out the damping
-// coefficients of its own block's entries, the only ones its shortlist reads.
+// scales of its own block's entries, the only ones its shortlist reads.
 void Engine::rebuild_neighbors(int t, int T) {
   const Particles& p = sys_.particles;
   neighbors_.build(p, sys_.box, t, T);
 #pragma omp single
   {
-    pair_damping_.resize(neighbors_.owners().size());
+    pair_damping_scale_.resize(neighbors_.owners().size());
     list_team_ = T;
   }
   const auto& owners = neighbors_.owners();
@@ -179,14 +180,15 @@ void Engine::rebuild_neighbors(int t, int T) {
   mine.first = b.begin;
   mine.span = b.end - b.begin;
   for (std::size_t k = offsets[b.begin]; k < offsets[b.end]; ++k) {
-    pair_damping_[k] = contact::damping(contact::reduced_mass(p.inv_mass[owners[k]], p.inv_mass[partners[k]]), sys_.material);
+    pair_damping_scale_[k] =
+        contact::damping_scale(contact::reduced_mass(p.inv_mass[owners[k]], p.inv_mass[partners[k]]), sys_.material);
     const std::size_t j = partners[k];
     mine.span = std::max(mine.span, (j >= b.begin ? j - b.begin : j + p.size() - b.begin) + 1);
   }
 }
 
 // Each thread keeps the entries of its own block that are within the margin, as the list
-// has them, and their damping: a subsequence of the list, so the force loop adds the same
+// has them, and their damping scales: a subsequence of the list, so the force loop adds the same
 // contacts in the same order whenever the shortlists were made.
 void Engine::shortlist(int t, int T) {
   const Particles& p = sys_.particles;
@@ -204,33 +206,28 @@ void Engine::shortlist(int t, int T) {
     ++shortlists_;
   }
   const std::vector<std::uint32_t>& offsets = neighbors_.offsets();
-  const std::uint32_t* __restrict owners = neighbors_.owners().data();
-  const std::uint32_t* __restrict partners = neighbors_.partners().data();
   const std::size_t first = offsets[b.begin], last = offsets[b.end];
   ThreadForces& mine = buffers_[t];
-  mine.owners.resize(last - first);
-  mine.partners.resize(last - first);
-  mine.damping.resize(last - first);
-  std::size_t kept = 0;
-  for (std::size_t k = first; k < last; ++k) {
-    const std::uint32_t i = owners[k], j = partners[k];
-    const double d2 = norm2(sys_.box.minimum_image(p.position(j) - p.position(i)));
-    const double reach = p.radius[i] + p.radius[j] + shortlist_margin_;
-    mine.owners[kept] = i;
-    mine.partners[kept] = j;
-    mine.damping[kept] = pair_damping_[k];
-    kept += d2 < reach * reach;
+  // The arrays only grow: shrinking them to the entries kept would have the next shortlist
+  // zero what it then overwrites.
+  const std::size_t room = last - first + 3;
+  if (mine.owners.size() < room) {
+    mine.owners.resize(room);
+    mine.partners.resize(room);
+    mine.damping_scale.resize(room);
   }
-  mine.owners.resize(kept);
-  mine.partners.resize(kept);
-  mine.damping.resize(kept);
-  const std::size_t chunks = (b.end - b.begin + wall_chunk - 1) / wall_chunk;
-  mine.wall_clearance.resize(sys_.walls.size() * chunks);
-  for (std::size_t k = 0; k < sys_.walls.size(); ++k)
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::size_t first = b.begin + c * wall_chunk;
-      mine.wall_clearance[k * chunks + c] = wall_clearance(p, sys_.walls[k], first, std::min(b.end, first + wall_chunk));
-    }
+  const kernel::PairList list{neighbors_.owners().data(), neighbors_.partners().data(), pair_damping_scale_.data(),
+                              spheres_.data()};
+  mine.entries = kernel::shortlist(p, sys_.box, list, first, last, shortlist_margin_, kernel_reads_spheres(),
+                                   mine.owners.data(), mine.partners.data(), mine.damping_scale.data());
+  mine.near_wall.resize(sys_.walls.size());
+  for (std::size_t k = 0; k < sys_.walls.size(); ++k) {
+    const PlaneWall& w = sys_.walls[k];
+    mine.near_wall[k].clear();
+    for (std::size_t i = b.begin; i < b.end; ++i)
+      if (!p.fixed[i] && dot(p.position(i) - w.point, w.normal) - p.radius[i] < shortlist_margin_)
+        mine.near_wall[k].push_back(static_cast<std::uint32_t>(i));
+  }
   std::copy(p.x.begin() + b.begin, p.x.begin() + b.end, shortlist_x_.begin() + b.begin);
   std::copy(p.y.begin() + b.begin, p.y.begin() + b.end, shortlist_y_.begin() + b.begin);
   std::copy(p.z.begin() + b.begin, p.z.begin() + b.end, shortlist_z_.begin() + b.begin);
@@ -269,7 +266,7 @@ void Engine::step() { run(1); }
 
 std::size_t Engine::shortlist_entries() const {
   std::size_t entries = 0;
-  for (int t = 0; t < team_; ++t) entries += buffers_[t].owners.size();
+  for (int t = 0; t < team_; ++t) entries += buffers_[t].entries;
   return entries;
 }
 
@@ -392,7 +389,7 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
 void Engine::pair_forces(int t) {
   const Particles& p = sys_.particles;
   ThreadForces& b = buffers_[t];
-  const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping.data(), spheres_.data()};
+  const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping_scale.data(), spheres_.data()};
   b.reset(p.size());
   static const std::vector<kernel::Isa> candidates = kernel::tuning_candidates();
   const bool tuning = candidates.size() == 2 && b.tuned < 2 * ThreadForces::tuning_rounds;
@@ -400,7 +397,7 @@ void Engine::pair_forces(int t) {
   const kernel::Isa isa = tuning ? candidates[trial] : candidates.size() == 1 ? candidates[0] : b.isa;
   const auto start = std::chrono::steady_clock::now();
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
-  const std::size_t entries = b.owners.size();
+  const std::size_t entries = b.entries;
   for (std::size_t k = 0; k < entries; k += batch) {
     kernel::evaluate_batch(p, sys_.box, sys_.material, list, k, std::min(batch, entries - k), *b.batch, isa);
     b.add_batch(isa);
@@ -439,23 +436,28 @@ void Engine::sum_forces(int t, std::size_t begin, std::size_t end) {
     for (double* f : sums) f[*k] = 0.0;
   }
   const std::size_t chunks = (end - begin + wall_chunk - 1) / wall_chunk;
-  const bool cleared = mine.wall_clearance.size() == sys_.walls.size() * chunks && wall_approach_.size() == sys_.walls.size();
+  const bool listed = mine.near_wall.size() == sys_.walls.size() && wall_approach_.size() == sys_.walls.size();
   for (std::size_t k = 0; k < sys_.walls.size(); ++k) {
     const PlaneWall& w = sys_.walls[k];
     Vec3 on_wall{};
-    for (std::size_t c = 0; c < chunks; ++c) {
-      // No particle of the chunk can reach the wall if none has moved towards it by the
-      // chunk's clearance at the shortlists' making.
-      if (cleared && mine.wall_clearance[k * chunks + c] > wall_approach_[k]) continue;
-      const std::size_t first = begin + c * wall_chunk, last = std::min(end, first + wall_chunk);
-      if (wall_clearance(p, w, first, last) >= 0.0) continue;
-      for (std::size_t i = first; i < last; ++i) {
-        visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
-          p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
-          p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
-          on_wall -= wf.on_i;
-          ++mine.contacts;
-        });
+    auto touch = [&](std::size_t i) {
+      visit_wall(sys_, w, i, [&](const Vec3&, const contact::Force& wf) {
+        p.fx[i] += wf.on_i.x; p.fy[i] += wf.on_i.y; p.fz[i] += wf.on_i.z;
+        p.tx[i] += wf.torque_i.x; p.ty[i] += wf.torque_i.y; p.tz[i] += wf.torque_i.z;
+        on_wall -= wf.on_i;
+        ++mine.contacts;
+      });
+    };
+    // A particle further than the margin from the wall at the shortlists' making cannot reach
+    // it before some particle has moved towards it by the margin: until then only the listed
+    // ones are tested, in the same increasing order as the chunks' particles.
+    if (listed && wall_approach_[k] < shortlist_margin_) {
+      for (const std::uint32_t i : mine.near_wall[k]) touch(i);
+    } else {
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t first = begin + c * wall_chunk, last = std::min(end, first + wall_chunk);
+        if (wall_clearance(p, w, first, last) >= 0.0) continue;
+        for (std::size_t i = first; i < last; ++i) touch(i);
       }
     }
     if (w.is_base) on_base += on_wall;

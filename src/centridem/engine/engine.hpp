@@ -64,7 +64,7 @@ class Engine {
   int prepare_team();
   NeighborList::Layers merged_layers(int T) const;
   void clear_layers(int t);
-  // Builds the neighbour list and the damping coefficients of its pairs; called by every
+  // Builds the neighbour list and the damping scales of its pairs; called by every
   // thread t of the team of T.
   void rebuild_neighbors(int t, int T);
   // spheres_ and fixed_ anew, after the particles were permuted, added or changed.
@@ -79,20 +79,21 @@ class Engine {
     // particles: its block and the partners beyond its end. Set at each list build.
     std::size_t first = 0, span = 0;
     // The shortlist: the list entries of this thread's block closer than r_i + r_j +
-    // shortlist_margin at its making, with their damping coefficients, in the list's order.
+    // shortlist_margin at its making, with their damping scales, in the list's order.
     // These are the pairs that can touch before some separation shrinks by the margin, and the
-    // only ones the force loop reads.
+    // only ones the force loop reads: the first `entries` of each array.
     std::vector<std::uint32_t> owners, partners;
-    std::vector<contact::Damping> damping;
+    std::vector<double> damping_scale;
+    std::size_t entries = 0;
     // The kernel's variant, and its tuning: the first 2 x tuning_rounds force computations
     // alternate between two candidates, and the one with the shorter best time is kept.
     static constexpr int tuning_rounds = 8;
     kernel::Isa isa = kernel::best_isa();
     int tuned = 0;
     double fastest[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    // m: per wall and chunk of this block (engine.cpp's wall_chunk particles), the least
-    // clearance of its free particles at the shortlists' making.
-    std::vector<double> wall_clearance;
+    // Per wall: the free particles of this block closer to it than the shortlists' margin (m)
+    // at their making, in increasing order.
+    std::vector<std::vector<std::uint32_t>> near_wall;
     Vec3 base{};
     std::size_t contacts = 0;
     std::unique_ptr<kernel::ContactBatch> batch = std::make_unique<kernel::ContactBatch>();
@@ -109,7 +110,7 @@ class Engine {
 
   System& sys_;
   NeighborList neighbors_;
-  std::vector<contact::Damping> pair_damping_;  // per list entry
+  std::vector<double> pair_damping_scale_;  // per list entry: contact::damping_scale (kg/s)
   // Every particle's centre and radius at the current positions, as the kernel reads them:
   // each thread places its block after moving it, and a reordering places them all. Only
   // when the kernel's variant reads them (kernel::reads_spheres).

@@ -97,6 +97,16 @@ void take_sums(double* sums, std::size_t begin, std::size_t end, double* const* 
   else passes::take_sums<false>(sums, begin, end, out);
 }
 
+std::size_t shortlist(const Particles& p, const Box& box, const PairList& list, std::size_t first, std::size_t last,
+                      double margin, [[maybe_unused]] bool spheres_placed, std::uint32_t* owners,
+                      std::uint32_t* partners, double* damping_scale) {
+#if defined(CENTRIDEM_KERNEL_AVX2)
+  if (spheres_placed && cpu_has_avx2())
+    return shortlist_avx2(box, list, first, last, margin, owners, partners, damping_scale);
+#endif
+  return passes::shortlist(p, box, list, first, last, margin, owners, partners, damping_scale);
+}
+
 void evaluate_batch(const Particles& p, const Box& box, const contact::Material& mat, const PairList& list,
                     std::size_t first, std::size_t size, ContactBatch& b, Isa isa) {
   switch (isa) {

@@ -21,7 +21,7 @@ struct ContactBatch {
   // Per entry of the batch: the pair, x_j - x_i (minimum image, m), and whether it touches.
   alignas(64) std::uint32_t i[capacity], j[capacity];
   alignas(64) double dx[capacity], dy[capacity], dz[capacity], dist2[capacity];
-  alignas(64) double damping_n[capacity], damping_t[capacity];  // the pair's contact::Damping
+  alignas(64) double damping_scale[capacity];  // the pair's contact::damping_scale (kg/s)
   alignas(64) std::uint8_t touching[capacity];
   // Per contact: its entry and pair, the force on i (on j the opposite, N), torques on i and
   // j (N m).
@@ -41,12 +41,12 @@ struct alignas(32) Sphere {
 void place_spheres(const Particles&, std::size_t begin, std::size_t end, Sphere* spheres);
 
 // The neighbour list as the kernel reads it: entry k is the pair (owners[k], partners[k])
-// with damping coefficients damping[k]; spheres holds every particle's place_spheres record
-// at the current positions.
+// with contact::damping_scale damping_scale[k]; spheres holds every particle's place_spheres
+// record at the current positions.
 struct PairList {
   const std::uint32_t* owners;
   const std::uint32_t* partners;
-  const contact::Damping* damping;
+  const double* damping_scale;
   const Sphere* spheres;
 };
 
@@ -70,6 +70,16 @@ bool reads_spheres(Isa);
 // contacts among them and evaluates their forces.
 void evaluate_batch(const Particles&, const Box&, const contact::Material&, const PairList&, std::size_t first,
                     std::size_t size, ContactBatch&, Isa = best_isa());
+
+// The entries [first, last) of the list closer than r_i + r_j + margin (m), kept in order:
+// their pairs and damping scales written to owners, partners and damping_scale from index 0
+// on, each of which must have room for last - first + 3 values (the vector variant stores 4
+// at a time). Returns how many were kept. With spheres_placed (list.spheres holds the current
+// records) and AVX2, 4 entries at a time from the records; else from the particles' arrays.
+// Either way the same entries.
+std::size_t shortlist(const Particles&, const Box&, const PairList&, std::size_t first, std::size_t last,
+                      double margin, bool spheres_placed, std::uint32_t* owners, std::uint32_t* partners,
+                      double* damping_scale);
 
 // Adds the batch's contact forces and torques to sums (fx, fy, fz, tx, ty, tz per particle),
 // contact after contact, first to i and then to j: the additions of a plain loop over the

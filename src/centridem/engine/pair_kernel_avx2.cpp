@@ -127,33 +127,77 @@ CENTRIDEM_AVX2_TARGET inline void put(std::uint32_t* at, __m128i v, __m128i move
   _mm_storeu_si128(reinterpret_cast<__m128i*>(at), _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), move)));
 }
 
-// The entries [s, s + 4) of the batch, whose pairs are (owners[q], partners[q]) with damping
-// damping[q] (q < 4, those past `valid`'s bits being padding): their separations, as
-// passes::separations works them out, and those in contact written to the batch's columns
-// from m on, in order, setting b.entry as the portable compaction does. Returns how many were.
-// Each particle's sphere is one load; the four entries' (x_j - x_i, y_j - y_i, z_j - z_i,
-// r_j + r_i) are then transposed into columns. (The caller keeps the count: in b.count, every
-// store here would make the next block's wait for it to be read back.)
-CENTRIDEM_AVX2_TARGET inline unsigned separate_block(const double* spheres, const std::uint32_t* owners,
-                                                     const std::uint32_t* partners, const contact::Damping* damping,
-                                                     std::size_t s, unsigned valid, const __m256d* wrap,
-                                                     std::size_t m, ContactBatch& b) {
+// The wrap of Box::nearest_wrapped_image for the three directions: (half, -half, length) of
+// x, then y, then z.
+struct Wrap {
+  __m256d v[9];
+  CENTRIDEM_AVX2_TARGET explicit Wrap(const Box& box) {
+    const Vec3 L = box.length(), half = box.image_half_lengths();
+    const double h[3] = {half.x, half.y, half.z}, l[3] = {L.x, L.y, L.z};
+    for (int c = 0; c < 3; ++c) {
+      v[3 * c] = _mm256_set1_pd(h[c]);
+      v[3 * c + 1] = _mm256_set1_pd(-h[c]);
+      v[3 * c + 2] = _mm256_set1_pd(l[c]);
+    }
+  }
+};
+
+// Four entries' separations, as passes::separations works them out: columns[0..2] the
+// components of x_j - x_i (nearest image), columns[3] r_j + r_i, and dist2 the squared
+// length. Each particle's sphere is one load; the four (x_j - x_i, y_j - y_i, z_j - z_i,
+// r_j + r_i) are then transposed into columns.
+CENTRIDEM_AVX2_TARGET inline void separate_four(const double* spheres, const std::uint32_t* owners,
+                                                const std::uint32_t* partners, const Wrap& wrap, __m256d* columns,
+                                                __m256d& dist2) {
   // r_j - (-r_i) is r_j + r_i exactly, and addition commutes: the portable pass's reach.
   const __m256d negate_radius = _mm256_setr_pd(0.0, 0.0, 0.0, -0.0);
-  __m256d d[4], columns[4];
+  __m256d d[4];
   for (int q = 0; q < 4; ++q)
     d[q] = _mm256_sub_pd(_mm256_load_pd(spheres + 4 * static_cast<std::size_t>(partners[q])),
                          _mm256_xor_pd(_mm256_load_pd(spheres + 4 * static_cast<std::size_t>(owners[q])), negate_radius));
   transpose(d[0], d[1], d[2], d[3], columns);
-  // Box::nearest_wrapped_image per component; wrap holds (half, -half, length) for x, y, z.
   for (int c = 0; c < 3; ++c) {
-    const __m256d half = wrap[3 * c], minus_half = wrap[3 * c + 1], length = wrap[3 * c + 2];
+    const __m256d half = wrap.v[3 * c], minus_half = wrap.v[3 * c + 1], length = wrap.v[3 * c + 2];
     __m256d v = columns[c];
     v = _mm256_blendv_pd(v, _mm256_sub_pd(v, length), _mm256_cmp_pd(v, half, _CMP_GT_OQ));
     columns[c] = _mm256_blendv_pd(v, _mm256_add_pd(v, length), _mm256_cmp_pd(v, minus_half, _CMP_LT_OQ));
   }
-  const __m256d dist2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(columns[0], columns[0]), _mm256_mul_pd(columns[1], columns[1])),
-                                      _mm256_mul_pd(columns[2], columns[2]));
+  dist2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(columns[0], columns[0]), _mm256_mul_pd(columns[1], columns[1])),
+                        _mm256_mul_pd(columns[2], columns[2]));
+}
+
+// Calls block(owners, partners, damping_scale, s, valid) for the entries [s, s + 4) of the
+// `size` from owners, partners and damping_scale, s = 0, 4, ...: the last block padded with
+// copies of its first entry, valid's bits marking the real ones.
+template <class Block>
+CENTRIDEM_AVX2_TARGET inline void in_blocks_of_four(const std::uint32_t* owners, const std::uint32_t* partners,
+                                                    const double* damping_scale, std::size_t size, Block&& block) {
+  std::size_t s = 0;
+  for (; s + 4 <= size; s += 4) block(owners + s, partners + s, damping_scale + s, s, 0xfu);
+  if (s < size) {
+    std::uint32_t own[4], part[4];
+    double scale[4];
+    for (std::size_t q = 0; q < 4; ++q) {
+      const std::size_t e = s + (s + q < size ? q : 0);
+      own[q] = owners[e];
+      part[q] = partners[e];
+      scale[q] = damping_scale[e];
+    }
+    block(own, part, scale, s, (1u << (size - s)) - 1u);
+  }
+}
+
+// The entries [s, s + 4) of the batch, whose pairs are (owners[q], partners[q]) with damping
+// scale damping_scale[q] (q < 4, those past `valid`'s bits being padding): their separations,
+// and those in contact written to the batch's columns from m on, in order, setting b.entry as
+// the portable compaction does. Returns how many were. (The caller keeps the count: in
+// b.count, every store here would make the next block's wait for it to be read back.)
+CENTRIDEM_AVX2_TARGET inline unsigned separate_block(const double* spheres, const std::uint32_t* owners,
+                                                     const std::uint32_t* partners, const double* damping_scale,
+                                                     std::size_t s, unsigned valid, const Wrap& wrap,
+                                                     std::size_t m, ContactBatch& b) {
+  __m256d columns[4], dist2;
+  separate_four(spheres, owners, partners, wrap, columns, dist2);
   const __m256d touching = _mm256_cmp_pd(dist2, _mm256_mul_pd(columns[3], columns[3]), _CMP_LT_OQ);
   const unsigned k = static_cast<unsigned>(_mm256_movemask_pd(touching)) & valid;
   const __m256i move_doubles = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.doubles[k]));
@@ -162,10 +206,7 @@ CENTRIDEM_AVX2_TARGET inline unsigned separate_block(const double* spheres, cons
   put(b.dy + m, columns[1], move_doubles);
   put(b.dz + m, columns[2], move_doubles);
   put(b.dist2 + m, dist2, move_doubles);
-  // (n0 t0 n1 t1) (n2 t2 n3 t3) -> (n0 n1 n2 n3), (t0 t1 t2 t3).
-  const __m256d d01 = _mm256_loadu_pd(&damping[0].normal), d23 = _mm256_loadu_pd(&damping[2].normal);
-  put(b.damping_n + m, _mm256_permute4x64_pd(_mm256_unpacklo_pd(d01, d23), 0xd8), move_doubles);
-  put(b.damping_t + m, _mm256_permute4x64_pd(_mm256_unpackhi_pd(d01, d23), 0xd8), move_doubles);
+  put(b.damping_scale + m, _mm256_loadu_pd(damping_scale), move_doubles);
   put(b.i + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(owners)), move_words);
   put(b.j + m, _mm_loadu_si128(reinterpret_cast<const __m128i*>(partners)), move_words);
   put(b.entry + m, _mm_add_epi32(_mm_set1_epi32(static_cast<int>(s)), _mm_setr_epi32(0, 1, 2, 3)), move_words);
@@ -176,30 +217,47 @@ CENTRIDEM_AVX2_TARGET inline unsigned separate_block(const double* spheres, cons
 
 CENTRIDEM_AVX2_TARGET void evaluate_avx2(const Particles& p, const Box& box, const contact::Material& mat,
                                          const PairList& list, std::size_t first, std::size_t size, ContactBatch& b) {
-  const Vec3 L = box.length(), half = box.image_half_lengths();
-  const __m256d wrap[9] = {_mm256_set1_pd(half.x), _mm256_set1_pd(-half.x), _mm256_set1_pd(L.x),
-                           _mm256_set1_pd(half.y), _mm256_set1_pd(-half.y), _mm256_set1_pd(L.y),
-                           _mm256_set1_pd(half.z), _mm256_set1_pd(-half.z), _mm256_set1_pd(L.z)};
+  const Wrap wrap(box);
   const double* spheres = &list.spheres[0].x;
-  const std::uint32_t* owners = list.owners + first;
-  const std::uint32_t* partners = list.partners + first;
-  const contact::Damping* damping = list.damping + first;
-  std::size_t m = 0, s = 0;
-  for (; s + 4 <= size; s += 4) m += separate_block(spheres, owners + s, partners + s, damping + s, s, 0xfu, wrap, m, b);
-  if (s < size) {
-    // The last entries, padded with copies of the first of them to a block of 4.
-    std::uint32_t own[4], part[4];
-    contact::Damping damp[4];
-    for (std::size_t q = 0; q < 4; ++q) {
-      const std::size_t e = s + (s + q < size ? q : 0);
-      own[q] = owners[e];
-      part[q] = partners[e];
-      damp[q] = damping[e];
-    }
-    m += separate_block(spheres, own, part, damp, s, (1u << (size - s)) - 1u, wrap, m, b);
-  }
+  std::size_t m = 0;
+  in_blocks_of_four(list.owners + first, list.partners + first, list.damping_scale + first, size,
+                    [&](const std::uint32_t* owners, const std::uint32_t* partners, const double* damping_scale,
+                        std::size_t s, unsigned valid) CENTRIDEM_AVX2_TARGET {
+                      m += separate_block(spheres, owners, partners, damping_scale, s, valid, wrap, m, b);
+                    });
   b.count = m;
   passes::contact_forces<true>(p, mat, b);
+}
+
+// kernel::shortlist from the sphere records: the separations of separate_block, the reach
+// (r_i + r_j) + margin of the portable pass, and the kept entries compacted as it compacts
+// the contacts.
+CENTRIDEM_AVX2_TARGET std::size_t shortlist_avx2(const Box& box, const PairList& list, std::size_t first,
+                                                 std::size_t last, double margin, std::uint32_t* owners_out,
+                                                 std::uint32_t* partners_out, double* scale_out) {
+  const Wrap wrap(box);
+  const __m256d margins = _mm256_set1_pd(margin);
+  const double* spheres = &list.spheres[0].x;
+  std::size_t kept = 0;
+  in_blocks_of_four(list.owners + first, list.partners + first, list.damping_scale + first, last - first,
+                    [&](const std::uint32_t* owners, const std::uint32_t* partners, const double* damping_scale,
+                        std::size_t, unsigned valid) CENTRIDEM_AVX2_TARGET {
+                      __m256d columns[4], dist2;
+                      separate_four(spheres, owners, partners, wrap, columns, dist2);
+                      const __m256d reach = _mm256_add_pd(columns[3], margins);
+                      const unsigned k = static_cast<unsigned>(_mm256_movemask_pd(
+                                             _mm256_cmp_pd(dist2, _mm256_mul_pd(reach, reach), _CMP_LT_OQ))) &
+                                         valid;
+                      const __m256i move_doubles =
+                          _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.doubles[k]));
+                      const __m128i move_words =
+                          _mm_load_si128(reinterpret_cast<const __m128i*>(compress_table.words[k]));
+                      put(owners_out + kept, _mm_loadu_si128(reinterpret_cast<const __m128i*>(owners)), move_words);
+                      put(partners_out + kept, _mm_loadu_si128(reinterpret_cast<const __m128i*>(partners)), move_words);
+                      put(scale_out + kept, _mm256_loadu_pd(damping_scale), move_doubles);
+                      kept += static_cast<unsigned>(__builtin_popcount(k));
+                    });
+  return kept;
 }
 
 }  // namespace centridem::kernel

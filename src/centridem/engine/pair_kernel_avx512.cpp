@@ -21,7 +21,7 @@ namespace centridem::kernel {
 // safe. (Compressing into a register and storing all 8 lanes avoids the memory form of the
 // instruction, which is slow on some CPUs.)
 CENTRIDEM_AVX512_TARGET void compact_avx512(ContactBatch& b, std::size_t size) {
-  double* const columns[] = {b.dx, b.dy, b.dz, b.dist2, b.damping_n, b.damping_t};
+  double* const columns[] = {b.dx, b.dy, b.dz, b.dist2, b.damping_scale};
   std::uint32_t* const indices[] = {b.i, b.j};
   std::size_t m = 0;
   for (std::size_t s = 0; s < size; s += 8) {

@@ -18,6 +18,8 @@ void evaluate_avx2(const Particles&, const Box&, const contact::Material&, const
 void add_forces_avx2(const ContactBatch&, double* sums);
 void place_spheres_avx2(const Particles&, std::size_t begin, std::size_t end, Sphere* spheres);
 void take_sums_avx2(double* sums, std::size_t begin, std::size_t end, double* const* out, bool add);
+std::size_t shortlist_avx2(const Box&, const PairList&, std::size_t first, std::size_t last, double margin,
+                           std::uint32_t* owners, std::uint32_t* partners, double* damping_scale);
 }  // namespace centridem::kernel
 #endif
 
@@ -48,9 +50,8 @@ namespace centridem::kernel::passes {
   const double* __restrict radius = p.radius.data();
   const std::uint32_t* __restrict owners = list.owners + first;
   const std::uint32_t* __restrict partners = list.partners + first;
-  const contact::Damping* __restrict damping = list.damping + first;
-  double* __restrict damping_n = b.damping_n;
-  double* __restrict damping_t = b.damping_t;
+  const double* __restrict damping_scale = list.damping_scale + first;
+  double* __restrict scale = b.damping_scale;
   std::uint32_t* __restrict bi = b.i;
   std::uint32_t* __restrict bj = b.j;
   double* __restrict bx = b.dx;
@@ -73,8 +74,7 @@ namespace centridem::kernel::passes {
     bz[s] = dz;
     bd2[s] = d2;
     touching[s] = d2 < reach * reach;
-    damping_n[s] = damping[s].normal;
-    damping_t[s] = damping[s].tangential;
+    scale[s] = damping_scale[s];
   }
 }
 
@@ -99,8 +99,7 @@ template <bool Compacted>
   const double* __restrict by = b.dy;
   const double* __restrict bz = b.dz;
   const double* __restrict bd2 = b.dist2;
-  const double* __restrict damping_n = b.damping_n;
-  const double* __restrict damping_t = b.damping_t;
+  const double* __restrict damping_scale = b.damping_scale;
   std::uint32_t* __restrict contact_i = b.contact_i;
   std::uint32_t* __restrict contact_j = b.contact_j;
   double* __restrict fx = b.fx;
@@ -125,7 +124,7 @@ template <bool Compacted>
     const double ri = radius[i], rj = radius[j];
     const contact::Force f = contact::pair_force(normal.n, (ri + rj) - normal.dist, ri, rj, {vx[i], vy[i], vz[i]},
                                                  {vx[j], vy[j], vz[j]}, {wx[i], wy[i], wz[i]}, {wx[j], wy[j], wz[j]},
-                                                 contact::Damping{damping_n[s], damping_t[s]}, mat);
+                                                 contact::damping_from_scale(damping_scale[s], mat), mat);
     contact_i[c] = i;
     contact_j[c] = j;
     fx[c] = f.on_i.x;
@@ -151,6 +150,23 @@ template <bool Compacted>
   }
   b.count = m;
   contact_forces<false>(p, mat, b);
+}
+
+// kernel::shortlist from the particles' arrays, for the entries [first, last).
+inline std::size_t shortlist(const Particles& p, const Box& box, const PairList& list, std::size_t first,
+                             std::size_t last, double margin, std::uint32_t* owners, std::uint32_t* partners,
+                             double* damping_scale) {
+  std::size_t kept = 0;
+  for (std::size_t k = first; k < last; ++k) {
+    const std::uint32_t i = list.owners[k], j = list.partners[k];
+    const double d2 = norm2(box.minimum_image(p.position(j) - p.position(i)));
+    const double reach = p.radius[i] + p.radius[j] + margin;
+    owners[kept] = i;
+    partners[kept] = j;
+    damping_scale[kept] = list.damping_scale[k];
+    kept += d2 < reach * reach;
+  }
+  return kept;
 }
 
 // spheres[i] for the particles [begin, end).
