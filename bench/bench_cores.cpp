@@ -1,45 +1,132 @@
-// What two cores of this host can give at most, at this moment: the same fixed amount of
-// arithmetic (no memory traffic, no synchronisation) timed on one thread alone, then on two
-// threads at once, each doing the whole amount. On a dedicated machine both threads take
-// the lone thread's time. On a shared host a tenant on the same physical core or a busy
-// hypervisor slows one of them, and any code that splits its work in two equal halves and
-// waits for both (as the engine's step does) can then speed up by at most
+// What two cores of this host can give at most, at this moment. A fixed amount of work is
+// timed on one thread alone, then on two threads at once, each doing all of it, with no
+// synchronisation between them. Two kinds of work:
+// - arithmetic: 16 independent multiply-add chains in registers, no memory traffic;
+// - stream: passes of y = m y + x over two arrays of 1.5 MB per thread, larger than a core's
+//   L2, so read from the shared L3 like the engine's streaming passes.
+// On a dedicated machine both threads of the pair take the lone thread's time. On a shared
+// host a tenant on the same physical core, a busy hypervisor or a neighbour on the L3 slows
+// them, and any code that splits its work in two equal halves and waits for both at the end
+// can then speed up by at most
 //   static ceiling   = 2 t_alone / max(t_a, t_b),
 // and a code that balanced its work between the two at run time by at most
 //   balanced ceiling = t_alone / t_a + t_alone / t_b.
+// A third kind, stepped, is the arithmetic done as the engine does its steps: 3000 steps, each
+// split in two equal halves with a barrier after it, against the whole of each step on one
+// thread. Every stall of either thread then stalls both, so its speed-up t_alone / t_pair
+// (printed as both ceilings) is the most a step-synchronised code gets on this host.
 // bench/thread-scaling runs it beside the engine's two-thread measurements.
 //
-//   bench_cores [ROUNDS [SECONDS]]   (1 round, about 1 s of work per run)
-// Each round prints one line:
-//   cores alone A pair B C static S balanced D
+//   bench_cores [ROUNDS [SECONDS]]   (1 round, about 1 s of each work per run)
+// Each round prints one line per kind of work:
+//   cores WORK alone A pair B C static S balanced D
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
+#include <functional>
+#include <vector>
 
 namespace {
 
-// Read and written through volatile, so that the compiler can neither work the result out
+// Read and written through volatile, so that the compiler can neither work a result out
 // beforehand nor drop the work.
 volatile double factor = 0.999999999, offset = 1e-9, observed = 0.0;
 
-// `iterations` rounds of 16 independent multiplies and adds, all in registers; returns the
-// seconds taken.
-double arithmetic(long iterations) {
+double seconds_of(const std::function<void()>& work) {
+  const auto start = std::chrono::steady_clock::now();
+  work();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// `iterations` rounds of 16 independent multiplies and adds, all in registers.
+void arithmetic(long iterations) {
   const double m = factor, c = offset;
   double a[16];
   for (int k = 0; k < 16; ++k) a[k] = 1.0 + 1e-9 * k;
-  const auto start = std::chrono::steady_clock::now();
   for (long i = 0; i < iterations; ++i)
     for (double& v : a) v = v * m + c;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   double sum = 0.0;
   for (double v : a) sum += v;
   observed = sum;
-  return seconds;
+}
+
+// One thread's arrays for the stream work: 2 x 1.5 MB.
+struct Arrays {
+  std::vector<double> x = std::vector<double>(196608, 1.0), y = std::vector<double>(196608, 1.0);
+};
+
+// `iterations` passes of y = m y + x.
+void stream(long iterations, Arrays& a) {
+  const double m = factor;
+  double* __restrict y = a.y.data();
+  const double* __restrict x = a.x.data();
+  const std::size_t n = a.y.size();
+  for (long i = 0; i < iterations; ++i)
+    for (std::size_t k = 0; k < n; ++k) y[k] = m * y[k] + x[k];
+  observed = y[n / 2];
+}
+
+// Times work(iterations, thread) alone and as a pair, `rounds` times, after calibrating the
+// iterations to about `target` seconds alone; prints a line per round. Returns 2 on failure.
+int measure(const char* name, int rounds, double target, const std::function<void(long, int)>& work) {
+  long iterations = 1;
+  while (seconds_of([&] { work(iterations, 0); }) < 0.1)
+    if ((iterations *= 2) > (1L << 40)) {
+      std::fprintf(stderr, "bench_cores: the %s work takes no time: compiled away?\n", name);
+      return 2;
+    }
+  iterations = std::max(1L, static_cast<long>(static_cast<double>(iterations) * target /
+                                               seconds_of([&] { work(iterations, 0); })));
+  for (int r = 0; r < rounds; ++r) {
+    const double alone = seconds_of([&] { work(iterations, 0); });
+    double pair[2] = {0.0, 0.0};
+    int team = 0;
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      team = omp_get_num_threads();
+      // (single's closing barrier starts both at once)
+      if (team == 2) {
+        const int t = omp_get_thread_num();
+        pair[t] = seconds_of([&] { work(iterations, t); });
+      }
+    }
+    if (team != 2) {
+      std::fprintf(stderr, "bench_cores: OpenMP gave a team of %d threads, not 2 (OMP_THREAD_LIMIT?)\n", team);
+      return 2;
+    }
+    std::printf("cores %s alone %.3f pair %.3f %.3f static %.3f balanced %.3f\n", name, alone, pair[0], pair[1],
+                2.0 * alone / std::max(pair[0], pair[1]), alone / pair[0] + alone / pair[1]);
+  }
+  return 0;
+}
+
+// The stepped work: `steps` steps of `iterations` of arithmetic alone, then each step's
+// halves on two threads with a barrier after every step.
+int measure_stepped(int rounds, double target) {
+  constexpr int steps = 3000;
+  long iterations = 1;
+  while (seconds_of([&] { arithmetic(iterations); }) < 0.1) iterations *= 2;
+  iterations = std::max(2L, static_cast<long>(static_cast<double>(iterations) * target /
+                                               seconds_of([&] { arithmetic(iterations); })) / steps);
+  for (int r = 0; r < rounds; ++r) {
+    const double alone = seconds_of([&] {
+      for (int s = 0; s < steps; ++s) arithmetic(iterations);
+    });
+    const double pair = seconds_of([&] {
+#pragma omp parallel num_threads(2)
+      for (int s = 0; s < steps; ++s) {
+        arithmetic(iterations / 2);
+#pragma omp barrier
+      }
+    });
+    std::printf("cores stepped alone %.3f pair %.3f %.3f static %.3f balanced %.3f\n", alone, pair, pair,
+                alone / pair, alone / pair);
+  }
+  return 0;
 }
 
 }  // namespace
@@ -51,31 +138,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s [ROUNDS [SECONDS]]  (ROUNDS >= 1, SECONDS > 0)\n", argv[0]);
     return 2;
   }
-  // Calibrate on one thread: the iterations that take about `target` seconds.
-  long iterations = 1 << 20;
-  while (arithmetic(iterations) < 0.1)
-    if ((iterations *= 2) > (1L << 40)) {
-      std::fprintf(stderr, "bench_cores: the arithmetic takes no time: compiled away?\n");
-      return 2;
-    }
-  iterations = std::max(1L, static_cast<long>(static_cast<double>(iterations) * target / arithmetic(iterations)));
-  for (int r = 0; r < rounds; ++r) {
-    const double alone = arithmetic(iterations);
-    double pair[2] = {0.0, 0.0};
-    int team = 0;
-#pragma omp parallel num_threads(2)
-    {
-#pragma omp single
-      team = omp_get_num_threads();
-      // (single's closing barrier starts both at once)
-      if (team == 2) pair[omp_get_thread_num()] = arithmetic(iterations);
-    }
-    if (team != 2) {
-      std::fprintf(stderr, "bench_cores: OpenMP gave a team of %d threads, not 2 (OMP_THREAD_LIMIT?)\n", team);
-      return 2;
-    }
-    std::printf("cores alone %.3f pair %.3f %.3f static %.3f balanced %.3f\n", alone, pair[0], pair[1],
-                2.0 * alone / std::max(pair[0], pair[1]), alone / pair[0] + alone / pair[1]);
-  }
-  return 0;
+  Arrays arrays[2];  // one set per thread, made before any timing
+  if (const int rc = measure("arithmetic", rounds, target, [](long iterations, int) { arithmetic(iterations); }))
+    return rc;
+  if (const int rc = measure("stream", rounds, target, [&](long iterations, int t) { stream(iterations, arrays[t]); }))
+    return rc;
+  return measure_stepped(rounds, target);
 }
