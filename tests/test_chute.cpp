@@ -10,10 +10,25 @@
 #include <nlohmann/json.hpp>
 #include <omp.h>
 
+#include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/scenario/chute.hpp"
+#include "centridem/study/case_info.hpp"
 #include "centridem/study/chute_run.hpp"
 #include "helpers.hpp"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+// Whether AddressSanitizer (which replaces glibc's allocator) is on: GCC's macro or clang's
+// feature test.
+#if defined(__SANITIZE_ADDRESS__)
+#define CENTRIDEM_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CENTRIDEM_TEST_ASAN 1
+#endif
+#endif
 
 using namespace centridem;
 
@@ -248,4 +263,42 @@ TEST(CommandLine, TinyRunWritesEveryDocumentedOutput) {
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));
   std::filesystem::remove_all(dir);
+}
+
+// The study's chute in its developed flow (ng_N50's final state): the heap that a System and
+// its Engine hold after some steps on one thread stays under 1 kB per particle (issue 5), and
+// `centridem info`'s estimate of the engine's arrays is not above it and not more than a
+// third below. The measure is glibc's count of the bytes allocated in its main arena and by
+// mmap: with one thread, everything (other threads allocate in arenas of their own).
+// Sanitizers replace the allocator.
+TEST(Memory, TheStudysChuteHoldsUnderOneKilobytePerParticle) {
+#if !defined(__GLIBC__) || defined(CENTRIDEM_TEST_ASAN)
+  GTEST_SKIP() << "needs glibc's malloc";
+#else
+  const io::Case c = io::parse_case("", "memory.toml", {"field.scenario=Ng", "field.N=50"});
+  System start = scenario::build_chute(c);
+  scenario::load_packing(start, std::string(CENTRIDEM_SOURCE_DIR) + "/docs/results/paper/ng_N50/state.bin");
+  scenario::apply_flow_field(start, c, 0.0);
+  auto heap = [] {
+    const struct mallinfo2 m = mallinfo2();
+    return static_cast<double>(m.uordblks + m.hblkhd);
+  };
+  omp_set_num_threads(1);
+  const double before = heap();
+  {
+    System s = start;
+    Engine engine(s, c.run.skin_d * c.material.diameter);
+    engine.run(200);
+    const double n = static_cast<double>(s.particles.size());
+    const double held = (heap() - before) / n;
+    const double entries = static_cast<double>(engine.neighbors().pair_count()) / n;
+    const double estimate = study::memory_per_particle_bytes(entries, 1);
+    std::cout << held << " bytes per particle held, " << estimate << " estimated (" << entries
+              << " list entries per particle)\n";
+    EXPECT_LT(held, 1024.0);
+    EXPECT_LE(estimate, held);
+    EXPECT_GT(estimate, 0.67 * held);
+  }
+  omp_set_num_threads(omp_get_num_procs());
+#endif
 }

@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <thread>
 
 #include "centridem/contact/contact_law.hpp"
 #include "centridem/scenario/chute.hpp"
@@ -12,9 +14,16 @@
 
 namespace centridem::study {
 
-double memory_per_particle_bytes(double neighbors_per_particle) {
-  // 21 double arrays, one byte flag, 3 doubles of list reference positions, 4-byte partners.
-  return 21 * 8 + 1 + 3 * 8 + 4 * neighbors_per_particle + 4;
+double memory_per_particle_bytes(double list_entries, int threads) {
+  const double particles = 19 * 8 + 1 + 4;  // 19 double arrays, the fixed flag, the id
+  const double grid = 4 * 8 + 4 + 4 + 1;     // its copies of x, y, z, radius; cell, member, flag
+  // Positions at the list's build and at the shortlists', their two profiles' offsets, the
+  // sphere records, the list's offsets.
+  const double references = 3 * 8 + 3 * 8 + 2 * 3 * 8 + 4 * 8 + 4;
+  // Per entry: owner, partner and damping scale in the list and again in the shortlists, and
+  // the build's scratch partner.
+  const double per_entry = 2 * (4 + 4 + 8) + 4;
+  return particles + grid + references + per_entry * list_entries + 6 * 8 * threads;
 }
 
 std::string case_info_text(const io::Case& c, bool calibrate) {
@@ -67,8 +76,12 @@ std::string case_info_text(const io::Case& c, bool calibrate) {
   if (fp.omega > 0) s += fmt::format("  u_co/u*             {:.4g}\n", theory::coriolis_ratio(fp));
   s += fmt::format("cost\n  steps               {:.3g} to {:.3g} (compaction + flow up to {:g} s + measurement)\n",
                    steps_min, steps_max, flow_time);
-  s += fmt::format("  memory              {:.1f} MB ({:.0f} bytes per particle)\n",
-                   n_total * memory_per_particle_bytes(20) / 1e6, memory_per_particle_bytes(20));
+  // About 4.4 list entries per particle in the study's flows, with the default skin.
+  const int threads = c.run.threads > 0 ? static_cast<int>(c.run.threads)
+                                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const double bytes = memory_per_particle_bytes(4.5, threads);
+  s += fmt::format("  memory              {:.1f} MB ({:.0f} bytes per particle in the engine's arrays, {} threads)\n",
+                   n_total * bytes / 1e6, bytes, threads);
   if (calibrate) {
     System sys = scenario::build_chute(c);
     Engine engine(sys, c.run.skin_d * d);

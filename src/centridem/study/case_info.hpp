@@ -7,8 +7,12 @@
 
 namespace centridem::study {
 
-// Bytes of particle data per particle (the SoA arrays) plus the neighbour list estimate.
-double memory_per_particle_bytes(double neighbors_per_particle);
+// Bytes per particle of the engine's arrays for a half list of `list_entries` pairs per
+// particle and a team of `threads`: the particles' own arrays, the search grid's copies, the
+// list and its shortlists, the reference positions and profiles of the rebuild tests, the
+// sphere records and each thread's force buffer. Vectors' spare capacity and the allocator's
+// overhead come on top (bench_from_state measures the whole: docs/performance.md).
+double memory_per_particle_bytes(double list_entries, int threads);
 
 std::string case_info_text(const io::Case&, bool calibrate);
 
