@@ -71,6 +71,21 @@ def n_axis(ax, rows):
     ax.set_xlabel("N")
 
 
+def plain_log_y(ax):
+    """Plain numbers at round values on a log y axis, which matplotlib labels only at powers
+    of ten (so a range within one decade gets one label or none)."""
+    lo, hi = ax.get_ylim()
+    for mantissas in ((1, 1.2, 1.4, 1.6, 1.8, 2, 2.5, 3, 3.5, 4, 5, 6, 7, 8, 9), (1, 2, 3, 4, 5, 6, 8), (1, 2, 5), (1,)):
+        ticks = [m * 10.0 ** e for e in range(-4, 5) for m in mantissas if lo <= m * 10.0 ** e <= hi]
+        if len(ticks) <= 8:
+            break
+    if len(ticks) >= 2:
+        ax.set_yticks(ticks)
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.yaxis.set_minor_formatter(FormatStrFormatter(""))
+    ax.set_ylim(lo, hi)
+
+
 def note(ax, text):
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="grey")
 
@@ -329,6 +344,7 @@ def fig13(rows, expo, out):
                            label=f"{model}" if n == min(r["N"] for r in sel) else None)
     ax[0].set_xscale("log")
     ax[0].set_yscale("log")
+    plain_log_y(ax[0])
     ax[0].set_xlabel("R / h")
     ax[0].set_ylabel("Δu / u* = (u(h)[centrifugal] - u(h)[+Coriolis]) / u*")
     ax[0].set_title("measured, with the power-law fit per N (the study: -0.3; constant I: -0.5)", fontsize=8)
@@ -372,12 +388,7 @@ def fig08(rows, expo, out):
     ax.plot(ns, [0.08 * n ** (1 / 6) for n in ns], "--", color="grey", label="the study: about 0.08 N^(1/6)")
     n_axis(ax, rows)
     ax.set_yscale("log")
-    # Less than a decade of I: plain ticks at round values inside the range.
-    lo, hi = ax.get_ylim()
-    ax.set_yticks([t for t in (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.10, 0.12, 0.14, 0.16, 0.18, 0.20, 0.25, 0.30)
-                   if lo <= t <= hi])
-    ax.yaxis.set_major_formatter(FormatStrFormatter("%.2f"))
-    ax.yaxis.set_minor_formatter(FormatStrFormatter(""))
+    plain_log_y(ax)
     ax.set_ylabel("I_fit")
     ax.legend(fontsize=7)
     ax.set_title("the study: I ~ N^(1/6), I about 0.08 at N = 1", fontsize=9)
@@ -422,14 +433,16 @@ def fig09(rows, expo, out):
     for a in ax:
         n_axis(a, rows)
     ax[0].set_yscale("log")
+    plain_log_y(ax[0])
     ax[0].set_ylabel("u(h) (m/s)")
     ax[0].set_title("the study: u(h) ~ N^(2/3)", fontsize=9)
-    ax[0].legend(fontsize=6, ncol=2)
+    # Fourteen entries: beside the panels rather than over the points.
+    fig.legend(*ax[0].get_legend_handles_labels(), fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     ax[1].set_ylabel("u(h) / (I u*)")
     ax[1].set_title("normalised (Bagnold: 2 h / (3 d))", fontsize=9)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
