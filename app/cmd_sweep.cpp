@@ -31,6 +31,7 @@ namespace {
 struct SweepOptions {
   fs::path sweep_file, out;
   int jobs = 0, threads = 0, rank0_jobs = -1;
+  double progress_every = 600;  // s between the running cases' progress lines; 0 = never
   bool force = false, no_plots = false, dry_run = false;
   std::vector<std::string> only;  // case-name patterns; empty = all
 };
@@ -157,7 +158,7 @@ int finish(const sweep::Sweep& s, const sweep::Plan& plan, const std::vector<swe
   return failures.empty() ? 0 : 1;
 }
 
-sweep::Events printer(const sweep::Plan& plan, bool mpi) {
+sweep::Events printer(const sweep::Plan& plan, bool mpi, double progress_every) {
   auto started = std::make_shared<std::size_t>(0);
   auto done = std::make_shared<std::size_t>(0);
   const std::size_t n = plan.tasks.size();
@@ -173,6 +174,13 @@ sweep::Events printer(const sweep::Plan& plan, bool mpi) {
     else
       print_flush(fmt::format("[{:>3}/{}] FAILED {}: {}\n", *done, n, plan.tasks[t].name, r.error));
   };
+  e.progress = [&plan](std::size_t t, const std::string& line, double seconds) {
+    const std::string running = seconds < 90     ? fmt::format("{:.0f} s", seconds)
+                                : seconds < 5400 ? fmt::format("{:.0f} min", seconds / 60)
+                                                 : fmt::format("{:.1f} h", seconds / 3600);
+    print_flush(fmt::format("          {} ({}): {}\n", plan.tasks[t].name, running, line.empty() ? "no output yet" : line));
+  };
+  e.progress_interval = progress_every;
   return e;
 }
 
@@ -207,7 +215,7 @@ int cmd_sweep(SweepOptions o) {
     sweep::mpi_release_workers(0);
     std::vector<sweep::TaskResult> results;
     try {
-      const auto events = printer(plan, true);
+      const auto events = printer(plan, true, o.progress_every);
       results = sweep::mpi_coordinate(plan, exe, o.rank0_jobs >= 0 ? o.rank0_jobs : jobs, events);
     } catch (...) {
       sweep::mpi_stop_workers(1);
@@ -228,7 +236,7 @@ int cmd_sweep(SweepOptions o) {
                           o.out.string(), jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s"));
   print_plan(s, plan);
   if (o.dry_run) return 0;
-  const auto events = printer(plan, false);
+  const auto events = printer(plan, false, o.progress_every);
   const auto results = sweep::run_local(plan, exe, jobs, events);
   return finish(s, plan, results, o);
 }
@@ -284,6 +292,10 @@ Action add_sweep_commands(CLI::App& cli) {
   sw->add_flag("--force", o->force, "rerun finished cases and rebuild the packings; use a non-empty folder that holds no sweep");
   sw->add_flag("--no-plots", o->no_plots, "skip the figures at the end (results.csv and exponents.json are still written)");
   sw->add_flag("--dry-run", o->dry_run, "check the sweep, list its cases and what would run, and stop");
+  sw->add_option("--progress-every", o->progress_every,
+                 "seconds between lines saying where each running case is (its latest progress line); 0 = never")
+      ->check(seconds_check(true))
+      ->capture_default_str();
   sw->add_option("--only", o->only,
                  "run only the cases whose names match this shell pattern, e.g. 'ng_*' or '*_N50*' (repeatable); "
                  "the others are left for a later run");

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +12,8 @@
 #include <map>
 #include <numbers>
 #include <set>
+#include <thread>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <toml++/toml.h>
@@ -378,6 +381,62 @@ TEST(SweepPlan, ACaseWaitsForTheCaseItStartsFrom) {
   ASSERT_EQ(plan.tasks.size(), 3u);
   EXPECT_EQ(plan.tasks[1].name, "N5");
   EXPECT_EQ(plan.tasks[1].depends_on, 0);  // the packing only
+  fs::remove_all(dir);
+}
+
+TEST(SweepRun, LastLogLineIsTheLatestProgressLine) {
+  const fs::path dir = scratch("sweep-last-log-line");
+  std::string log = "centridem 0.1.0: case.toml (7956 flowing particles)\n";
+  // Longer than the tail read, so that the line is found past a cut.
+  for (int k = 0; k < 100; ++k)
+    log += fmt::format("flow         t =   {:.4f} s of 3 s    1.0%   1.5e+03 steps/s\n", 0.001 * k);
+  log += "measurement  t =   0.0820 s of 0.2 s   41.0%  u_surface = 1.193 m/s\r\n\n";
+  write_text(dir / "run.log", log);
+  EXPECT_EQ(sweep::last_log_line(dir / "run.log"), "measurement t = 0.0820 s of 0.2 s 41.0% u_surface = 1.193 m/s");
+  write_text(dir / "one.log", "  no newline at the end");
+  EXPECT_EQ(sweep::last_log_line(dir / "one.log"), "no newline at the end");
+  write_text(dir / "empty.log", "\n \n");
+  EXPECT_EQ(sweep::last_log_line(dir / "empty.log"), "");
+  EXPECT_EQ(sweep::last_log_line(dir / "missing.log"), "");
+  fs::remove_all(dir);
+}
+
+TEST(SweepRun, ProgressNamesEveryRunningTaskAtItsInterval) {
+  const fs::path dir = scratch("sweep-progress");
+  sweep::Plan plan;
+  for (const char* name : {"a", "b", "c"}) {
+    sweep::Task t;
+    t.name = name;
+    t.log = dir / (std::string(name) + ".log");
+    plan.tasks.push_back(t);
+  }
+  write_text(plan.tasks[0].log, "header\nflow t = 0.5 s\n");
+  std::vector<std::pair<std::size_t, std::string>> seen;
+  sweep::Events events;
+  events.progress = [&](std::size_t t, const std::string& line, double seconds) {
+    EXPECT_GE(seconds, 0.0);
+    seen.emplace_back(t, line);
+  };
+  events.progress_interval = 0.05;
+  sweep::Scheduler sched(plan, events);
+  ASSERT_EQ(sched.next(), std::optional<std::size_t>(0));
+  ASSERT_EQ(sched.next(), std::optional<std::size_t>(1));
+  sched.report_progress();  // too soon
+  EXPECT_TRUE(seen.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  sched.report_progress();  // the two running tasks, not the waiting one; b has written nothing
+  EXPECT_EQ(seen, (std::vector<std::pair<std::size_t, std::string>>{{0, "flow t = 0.5 s"}, {1, ""}}));
+  sched.report_progress();  // the interval starts again
+  EXPECT_EQ(seen.size(), 2u);
+  sched.finish(0, {true, "", 1.0, 0});
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  sched.report_progress();
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_EQ(seen[2].first, 1u);
+  events.progress_interval = 0;  // never
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  sched.report_progress();
+  EXPECT_EQ(seen.size(), 3u);
   fs::remove_all(dir);
 }
 

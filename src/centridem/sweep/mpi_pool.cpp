@@ -143,6 +143,7 @@ std::vector<TaskResult> mpi_coordinate(const Plan& plan, const std::filesystem::
         }
       }
     }
+    sched.report_progress();
     if (!busy) std::this_thread::sleep_for(poll_interval);
   }
   return sched.results();

@@ -8,10 +8,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
@@ -363,7 +366,12 @@ void ChildSet::kill_all() {
 }
 
 Scheduler::Scheduler(const Plan& plan, const Events& events)
-    : plan_(plan), events_(events), state_(plan.tasks.size(), State::waiting), results_(plan.tasks.size()) {}
+    : plan_(plan),
+      events_(events),
+      state_(plan.tasks.size(), State::waiting),
+      results_(plan.tasks.size()),
+      started_at_(plan.tasks.size(), 0.0),
+      last_report_(now_seconds()) {}
 
 std::optional<std::size_t> Scheduler::next() {
   for (std::size_t i = 0; i < plan_.tasks.size(); ++i) {
@@ -380,9 +388,38 @@ std::optional<std::size_t> Scheduler::next() {
       continue;
     }
     state_[i] = State::running;
+    started_at_[i] = now_seconds();
     return i;
   }
   return std::nullopt;
+}
+
+void Scheduler::report_progress() {
+  if (!events_.progress || !(events_.progress_interval > 0)) return;
+  const double now = now_seconds();
+  if (now - last_report_ < events_.progress_interval) return;
+  last_report_ = now;
+  for (std::size_t i = 0; i < state_.size(); ++i)
+    if (state_[i] == State::running) events_.progress(i, last_log_line(plan_.tasks[i].log), now - started_at_[i]);
+}
+
+std::string last_log_line(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return "";
+  // A progress line is about 150 characters; the tail holds several.
+  constexpr std::streamoff tail = 4096;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(std::max<std::streamoff>(0, size - tail));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::erase(text, '\r');
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  const std::string line = text.substr(text.find_last_of('\n') == std::string::npos ? 0 : text.find_last_of('\n') + 1);
+  std::string out;
+  for (const char ch : line)
+    if (!(ch == ' ' && !out.empty() && out.back() == ' ')) out += ch;
+  const auto first = out.find_first_not_of(' ');
+  return first == std::string::npos ? "" : out.substr(first);
 }
 
 void Scheduler::finish(std::size_t task, const TaskResult& r) {
@@ -435,6 +472,7 @@ std::vector<TaskResult> run_local(const Plan& plan, const fs::path& exe, int job
     }
     if (!busy && kids.size() == 0 && !sched.done())
       throw std::logic_error("sweep scheduler: tasks left that can never start");
+    sched.report_progress();
     if (!busy) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return sched.results();

@@ -78,7 +78,16 @@ TaskResult result_from_json(const nlohmann::json&);
 struct Events {
   std::function<void(std::size_t task, int rank)> started;
   std::function<void(std::size_t task, const TaskResult&)> finished;
+  // Every progress_interval seconds (0: never), once per running task: the last line its
+  // child wrote to its log, and how long it has been running (s). A sweep of cases that take
+  // hours thus says where each one is.
+  std::function<void(std::size_t task, const std::string& last_line, double seconds)> progress;
+  double progress_interval = 0;
 };
+
+// The last non-empty line of a log (a run's latest progress line), its runs of spaces made
+// one and carriage returns dropped; "" for a missing or empty file.
+std::string last_log_line(const std::filesystem::path&);
 
 // Starts a task's child process (stdout and stderr to its log) and judges its end.
 pid_t spawn_task(const std::filesystem::path& exe, const Task&);
@@ -99,6 +108,9 @@ class Scheduler {
   bool done() const { return finished_ == plan_.tasks.size(); }
   std::vector<TaskResult> results() const;
   void fail_unfinished(const std::string& why);
+  // Events::progress for every running task, when progress_interval has passed since the
+  // last time (or since the scheduler was made). Called from the pools' loops.
+  void report_progress();
 
  private:
   const Plan& plan_;
@@ -106,6 +118,8 @@ class Scheduler {
   enum class State { waiting, running, finished };
   std::vector<State> state_;
   std::vector<TaskResult> results_;
+  std::vector<double> started_at_;  // steady-clock seconds
+  double last_report_;
   std::size_t finished_ = 0;
 };
 
