@@ -168,10 +168,10 @@ Action add_run_command(CLI::App& cli) {
   run->add_option("--resume", o->resume, "continue the interrupted run in this folder from its checkpoint")
       ->check(CLI::ExistingDirectory);
   run->add_option("--checkpoint-interval", o->checkpoint_interval, "wall seconds between checkpoints (default 600)")
-      ->check(CLI::PositiveNumber);
+      ->check(seconds_check(false));
   run->add_option("--checkpoint-every", o->checkpoint_every,
                   "also a checkpoint every this many seconds of simulated time (default: off)")
-      ->check(CLI::PositiveNumber);
+      ->check(seconds_check(false));
   return [o, run]() -> int {
     return *run ? cmd_run(o->case_file, o->sets, o->out, o->force, o->resume, o->checkpoint_interval,
                           o->checkpoint_every) : -1;

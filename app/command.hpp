@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 
 namespace centridem::app {
 
@@ -13,6 +14,19 @@ inline constexpr int exit_bad_input = 2;
 inline constexpr int exit_interrupted = 3;
 
 using Action = std::function<int()>;
+
+// A number of seconds, > 0 (or >= 0 with `zero_allowed`). CLI11's PositiveNumber and
+// NonNegativeNumber name the largest double as the top of their range in their message.
+inline CLI::Validator seconds_check(bool zero_allowed) {
+  return CLI::Validator(
+      [zero_allowed](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v) || !(zero_allowed ? v >= 0 : v > 0))
+          return "value " + text + " is not " + (zero_allowed ? "a number >= 0" : "a number > 0") + " of seconds";
+        return "";
+      },
+      zero_allowed ? "SECONDS >= 0" : "SECONDS > 0");
+}
 
 // Adds the subcommand to `cli`; the returned action runs it when that subcommand was given.
 Action add_run_command(CLI::App& cli);

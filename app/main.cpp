@@ -24,7 +24,13 @@ int main(int argc, char** argv) {
       app::add_design_command(cli),
       app::add_sweep_commands(cli),
   };
-  CLI11_PARSE(cli, argc, argv);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints the message; --help and --version end with 0. Any other parse error is bad
+    // input, whose exit status is 2 whichever option it was (docs/outputs.md).
+    return cli.exit(e) == 0 ? 0 : app::exit_bad_input;
+  }
   try {
     for (const auto& action : actions)
       if (const int rc = action(); rc >= 0) return rc;

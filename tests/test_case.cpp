@@ -124,6 +124,33 @@ TEST(CommandLine, BadCaseExitsWithTwoAndWritesNothing) {
   EXPECT_NE(message.find("material.restitution"), std::string::npos) << message;
 }
 
+// Bad options are bad input too: exit status 2 and a message that names the option and says
+// what it takes, whatever CLI11's own exit code for the error would be.
+TEST(CommandLine, BadOptionsExitWithTwoAndSayWhatIsAllowed) {
+  const auto dir = centridem::testing::test_path("badoption");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string exe = CENTRIDEM_EXE;
+  const std::string quick = std::string(CENTRIDEM_SOURCE_DIR) + "/examples/quick.toml";
+  const std::string out = (dir / "out").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {" run " + quick + " --out " + out + " --checkpoint-interval -1", "--checkpoint-interval: value -1 is not a number > 0 of seconds"},
+      {" run " + quick + " --out " + out + " --no-such-option", "--no-such-option"},
+      {" sweep " + std::string(CENTRIDEM_SOURCE_DIR) + "/examples/paper/sweep-quick.toml --out " + out +
+           " --progress-every -5", "--progress-every: value -5 is not a number >= 0 of seconds"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const int status = std::system((exe + args + " > /dev/null 2>" + (dir / "err.txt").string()).c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+    std::ifstream err(dir / "err.txt");
+    const std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+    EXPECT_NE(message.find(expected), std::string::npos) << args << ": " << message;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
+  }
+  EXPECT_EQ(std::system((exe + " --help > /dev/null").c_str()), 0);
+}
+
 TEST(CommandLine, VersionNamesTheCommit) {
   const auto out = centridem::testing::test_path("version.txt");
   ASSERT_EQ(std::system((std::string(CENTRIDEM_EXE) + " --version > " + out.string()).c_str()), 0);
