@@ -286,9 +286,11 @@ Action add_sweep_commands(CLI::App& cli) {
   auto* sw = cli.add_subcommand("sweep", "run a parametric sweep of chute cases (docs/sweep.md)");
   sw->add_option("sweep", o->sweep_file, "sweep file (TOML)")->required()->check(CLI::ExistingFile);
   sw->add_option("--out", o->out, "sweep folder: one sub-folder per case; an earlier sweep there is resumed")->required();
-  sw->add_option("--jobs", o->jobs, "cases at a time (per MPI rank under mpirun; default: cores / threads, 1 per rank)");
-  sw->add_option("--threads", o->threads, "OpenMP threads per case (default: cores / jobs)");
-  sw->add_option("--rank0-jobs", o->rank0_jobs, "under mpirun: cases rank 0 runs itself besides handing them out (default: --jobs; 0 = coordinate only)");
+  sw->add_option("--jobs", o->jobs, "cases at a time (per MPI rank under mpirun; default: cores / threads, 1 per rank)")
+      ->check(count_check(1));
+  sw->add_option("--threads", o->threads, "OpenMP threads per case (default: cores / jobs)")->check(count_check(1));
+  sw->add_option("--rank0-jobs", o->rank0_jobs, "under mpirun: cases rank 0 runs itself besides handing them out (default: --jobs; 0 = coordinate only)")
+      ->check(count_check(0));
   sw->add_flag("--force", o->force, "rerun finished cases and rebuild the packings; use a non-empty folder that holds no sweep");
   sw->add_flag("--no-plots", o->no_plots, "skip the figures at the end (results.csv and exponents.json are still written)");
   sw->add_flag("--dry-run", o->dry_run, "check the sweep, list its cases and what would run, and stop");

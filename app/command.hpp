@@ -28,6 +28,18 @@ inline CLI::Validator seconds_check(bool zero_allowed) {
       zero_allowed ? "SECONDS >= 0" : "SECONDS > 0");
 }
 
+// A count (cases, threads) of at least `least`.
+inline CLI::Validator count_check(int least) {
+  return CLI::Validator(
+      [least](std::string& text) -> std::string {
+        int v = 0;
+        if (!CLI::detail::lexical_cast(text, v) || v < least)
+          return "value " + text + " is not a whole number >= " + std::to_string(least);
+        return "";
+      },
+      "INT >= " + std::to_string(least));
+}
+
 // Adds the subcommand to `cli`; the returned action runs it when that subcommand was given.
 Action add_run_command(CLI::App& cli);
 Action add_info_command(CLI::App& cli);

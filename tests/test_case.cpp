@@ -138,6 +138,8 @@ TEST(CommandLine, BadOptionsExitWithTwoAndSayWhatIsAllowed) {
       {" run " + quick + " --out " + out + " --no-such-option", "--no-such-option"},
       {" sweep " + std::string(CENTRIDEM_SOURCE_DIR) + "/examples/paper/sweep-quick.toml --out " + out +
            " --progress-every -5", "--progress-every: value -5 is not a number >= 0 of seconds"},
+      {" sweep " + std::string(CENTRIDEM_SOURCE_DIR) + "/examples/paper/sweep-quick.toml --out " + out + " --jobs 0",
+       "--jobs: value 0 is not a whole number >= 1"},
   };
   for (const auto& [args, expected] : cases) {
     const int status = std::system((exe + args + " > /dev/null 2>" + (dir / "err.txt").string()).c_str());
