@@ -479,6 +479,9 @@ TEST(SweepPlan, FinishedCasesAreKeptBrokenAndStaleOnesRerun) {
   EXPECT_EQ(plan.tasks[2].args[1], s.base.string());
   EXPECT_TRUE(plan.tasks[2].fallback_args.empty());
   EXPECT_EQ(plan.rerun.back(), (std::pair<std::string, std::string>{"N50", "interrupted: resumes from its checkpoint"}));
+  write_text(out / "N50/run.log", "centridem ...\ninterrupted at t = 0.366 s of flow; checkpoint written\n");
+  EXPECT_EQ(sweep::plan_sweep(s, out, {1, false}).rerun.back().second,
+            "interrupted: resumes from its checkpoint (its log ends: interrupted at t = 0.366 s of flow; checkpoint written)");
   const auto round_trip = sweep::task_from_json(sweep::to_json(n50));  // as sent to MPI ranks
   EXPECT_EQ(round_trip.args, n50.args);
   EXPECT_EQ(round_trip.fallback_args, n50.fallback_args);

@@ -200,7 +200,11 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
     // An interrupted run of this very case continues from its checkpoint.
     const bool resume = !o.force && problem == "missing" && fs::exists(case_dir / "checkpoint.bin") &&
                         comparable_case(read_text(case_dir / "case.toml")) == comparable_case(io::case_to_toml(sc.c));
-    if (resume) p.rerun.emplace_back(sc.name, "interrupted: resumes from its checkpoint");
+    if (resume) {
+      // Where it stopped: its log's last line, the interruption's note or its latest progress.
+      const std::string last = last_log_line(case_dir / "run.log");
+      p.rerun.emplace_back(sc.name, "interrupted: resumes from its checkpoint" + (last.empty() ? "" : " (its log ends: " + last + ")"));
+    }
     else if (!problem) p.rerun.emplace_back(sc.name, "--force");
     else if (*problem != "missing") p.rerun.emplace_back(sc.name, *problem);
     Task t;
