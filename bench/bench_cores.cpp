@@ -11,10 +11,13 @@
 //   static ceiling   = 2 t_alone / max(t_a, t_b),
 // and a code that balanced its work between the two at run time by at most
 //   balanced ceiling = t_alone / t_a + t_alone / t_b.
-// A third kind, stepped, is the arithmetic done as the engine does its steps: 3000 steps, each
-// split in two equal halves with a barrier after it, against the whole of each step on one
-// thread. Every stall of either thread then stalls both, so its speed-up t_alone / t_pair
-// (printed as both ceilings) is the most a step-synchronised code gets on this host.
+// Two more kinds, stepped and stepped-stream, do the arithmetic or the stream as the engine
+// does its steps: 3000 steps, each split in two equal halves with a barrier after it, against
+// the whole of each step on one thread (for the stream: one thread's passes over both
+// threads' arrays, 6 MB, as one engine thread streams the whole system). Every stall of either
+// thread then stalls both, so their speed-up t_alone / t_pair (printed as both ceilings) is
+// the most a step-synchronised code of that kind gets on this host; the engine's step is
+// mostly streaming passes and gathers from L3.
 // bench/thread-scaling runs it beside the engine's two-thread measurements.
 //
 //   bench_cores [ROUNDS [SECONDS]]   (1 round, about 1 s of each work per run)
@@ -104,26 +107,31 @@ int measure(const char* name, int rounds, double target, const std::function<voi
   return 0;
 }
 
-// The stepped work: `steps` steps of `iterations` of arithmetic alone, then each step's
-// halves on two threads with a barrier after every step.
-int measure_stepped(int rounds, double target) {
+// A stepped work: `steps` steps, each done whole on one thread (both halves in turn), then
+// each step's two halves on two threads with a barrier after every step.
+int measure_stepped(const char* name, int rounds, double target, const std::function<void(long, int)>& half) {
   constexpr int steps = 3000;
-  long iterations = 1;
-  while (seconds_of([&] { arithmetic(iterations); }) < 0.1) iterations *= 2;
-  iterations = std::max(2L, static_cast<long>(static_cast<double>(iterations) * target /
-                                               seconds_of([&] { arithmetic(iterations); })) / steps);
+  const auto run_alone = [&](long iterations, int count) {
+    for (int s = 0; s < count; ++s) {
+      half(iterations, 0);
+      half(iterations, 1);
+    }
+  };
+  // Calibrated on 100 steps long enough to time; the work is linear in the iterations.
+  long probe = 1;
+  double probe_time = 0;
+  while ((probe_time = seconds_of([&] { run_alone(probe, 100); })) < 0.01) probe *= 2;
+  const long iterations = std::max(1L, static_cast<long>(target * probe * 100 / (steps * probe_time)));
   for (int r = 0; r < rounds; ++r) {
-    const double alone = seconds_of([&] {
-      for (int s = 0; s < steps; ++s) arithmetic(iterations);
-    });
+    const double alone = seconds_of([&] { run_alone(iterations, steps); });
     const double pair = seconds_of([&] {
 #pragma omp parallel num_threads(2)
       for (int s = 0; s < steps; ++s) {
-        arithmetic(iterations / 2);
+        half(iterations, omp_get_thread_num());
 #pragma omp barrier
       }
     });
-    std::printf("cores stepped alone %.3f pair %.3f %.3f static %.3f balanced %.3f\n", alone, pair, pair,
+    std::printf("cores %s alone %.3f pair %.3f %.3f static %.3f balanced %.3f\n", name, alone, pair, pair,
                 alone / pair, alone / pair);
   }
   return 0;
@@ -143,5 +151,8 @@ int main(int argc, char** argv) {
     return rc;
   if (const int rc = measure("stream", rounds, target, [&](long iterations, int t) { stream(iterations, arrays[t]); }))
     return rc;
-  return measure_stepped(rounds, target);
+  if (const int rc = measure_stepped("stepped", rounds, target, [](long iterations, int) { arithmetic(iterations); }))
+    return rc;
+  return measure_stepped("stepped-stream", rounds, target,
+                         [&](long iterations, int t) { stream(iterations, arrays[t]); });
 }
