@@ -110,7 +110,15 @@ def main(folder):
     row("phi*, Ng", spread(ng, "phi_star"), "0.57", cases(len(ng), "Ng cases"))
     row("h / d, Ng", spread(ng, "flow_height_d"), "about 36-37", cases(len(ng), "Ng cases"))
     n1 = [r for r in ng if r["N"] == 1.0]
-    row("I at N = 1, Ng (Bagnold fit)", with_error(n1[0], "I_fit") if n1 else None, "about 0.08", "ng_N1")
+    # The study gives I at N = 1 without naming the scenario it is read from: it is set beside
+    # each of ours.
+    study_i1 = "about 0.08 (scenario not stated)"
+    row("I at N = 1, Ng (Bagnold fit)", with_error(n1[0], "I_fit") if n1 else None, study_i1, "ng_N1")
+    for scenario in ("centrifugal", "centrifugal+coriolis"):
+        at_n1 = [r for r in rot if r["scenario"] == scenario and r["N"] == 1.0 and isinstance(r.get("log_R_over_H0"), float)]
+        largest = max(at_n1, key=lambda r: r["log_R_over_H0"]) if at_n1 else None
+        row(f"I at N = 1, {scenario}, largest radius", with_error(largest, "I_fit") if largest else None, study_i1,
+            largest["case"] if largest else "-")
     row("mu_eff, Ng", spread(ng, "mu_eff"), f"tan 24 deg = {math.tan(math.radians(24)):.4f}", cases(len(ng), "Ng cases"))
     row("f_b / (m N g), Ng", spread(ng, "basal_force_ratio"), "1", cases(len(ng), "Ng cases"))
     for quantity, label, study in [("I_fit", "I ~ N^a", "1/6 = 0.167"), ("surface_velocity", "u(h) ~ N^b", "2/3 = 0.667")]:
