@@ -395,6 +395,8 @@ TEST(SweepRun, LastLogLineIsTheLatestProgressLine) {
   EXPECT_EQ(sweep::last_log_line(dir / "run.log"), "measurement t = 0.0820 s of 0.2 s 41.0% u_surface = 1.193 m/s");
   write_text(dir / "one.log", "  no newline at the end");
   EXPECT_EQ(sweep::last_log_line(dir / "one.log"), "no newline at the end");
+  write_text(dir / "redrawn.log", "flow t = 0.1 s\rflow t = 0.2 s\rflow t =  0.3 s\n");
+  EXPECT_EQ(sweep::last_log_line(dir / "redrawn.log"), "flow t = 0.3 s");
   write_text(dir / "empty.log", "\n \n");
   EXPECT_EQ(sweep::last_log_line(dir / "empty.log"), "");
   EXPECT_EQ(sweep::last_log_line(dir / "missing.log"), "");

@@ -14,7 +14,6 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
@@ -71,17 +70,26 @@ std::uint64_t fnv1a(const std::string& s) {
 }
 
 // The child's own diagnosis: its last "error: " line.
-std::string error_from_log(const fs::path& log) {
+// A log's non-empty lines as a reader of the terminal saw them: a progress line redrawn in
+// place with \r counts as its last drawing.
+std::vector<std::string> log_lines(const fs::path& log) {
   std::istringstream in(read_text(log));
-  std::string line, error, last;
+  std::vector<std::string> lines;
+  std::string line;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto cr = line.rfind('\r');  // progress lines redrawn in place
+    const auto cr = line.rfind('\r');
     if (cr != std::string::npos) line = line.substr(cr + 1);
-    if (line.rfind("error: ", 0) == 0) error = line.substr(7);
-    if (!line.empty()) last = line;
+    if (line.find_first_not_of(" \t") != std::string::npos) lines.push_back(line);
   }
-  return error.empty() ? last : error;
+  return lines;
+}
+
+std::string error_from_log(const fs::path& log) {
+  const auto lines = log_lines(log);
+  for (auto it = lines.rbegin(); it != lines.rend(); ++it)
+    if (it->rfind("error: ", 0) == 0) return it->substr(7);
+  return lines.empty() ? "" : lines.back();
 }
 
 }  // namespace
@@ -408,22 +416,12 @@ void Scheduler::report_progress() {
 }
 
 std::string last_log_line(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return "";
-  // A progress line is about 150 characters; the tail holds several.
-  constexpr std::streamoff tail = 4096;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(std::max<std::streamoff>(0, size - tail));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::erase(text, '\r');
-  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
-  const std::string line = text.substr(text.find_last_of('\n') == std::string::npos ? 0 : text.find_last_of('\n') + 1);
+  const auto lines = log_lines(file);
   std::string out;
-  for (const char ch : line)
-    if (!(ch == ' ' && !out.empty() && out.back() == ' ')) out += ch;
-  const auto first = out.find_first_not_of(' ');
-  return first == std::string::npos ? "" : out.substr(first);
+  for (const char ch : lines.empty() ? std::string() : lines.back())
+    if (!(ch == ' ' && (out.empty() || out.back() == ' '))) out += ch;
+  while (!out.empty() && std::isspace(static_cast<unsigned char>(out.back()))) out.pop_back();
+  return out;
 }
 
 void Scheduler::finish(std::size_t task, const TaskResult& r) {

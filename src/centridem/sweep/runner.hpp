@@ -85,8 +85,9 @@ struct Events {
   double progress_interval = 0;
 };
 
-// The last non-empty line of a log (a run's latest progress line), its runs of spaces made
-// one and carriage returns dropped; "" for a missing or empty file.
+// The last non-empty line of a log (a run's latest progress line; of a line redrawn in place
+// with carriage returns, its last drawing), its runs of spaces made one; "" for a missing or
+// empty file.
 std::string last_log_line(const std::filesystem::path&);
 
 // Starts a task's child process (stdout and stderr to its log) and judges its end.
