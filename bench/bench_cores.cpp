@@ -18,14 +18,23 @@
 // thread then stalls both, so their speed-up t_alone / t_pair (printed as both ceilings) is
 // the most a step-synchronised code of that kind gets on this host; the engine's step is
 // mostly streaming passes and gathers from L3.
+// A last measurement, the handoff, is the price of the data two threads share: two threads
+// take turns to bump one counter, each spinning until it sees the other's bump, so that its
+// cache line crosses from one core to the other and back each turn. Half a round trip is
+// the latency of each line one core writes and the other reads next (a boundary particle's
+// position read by the other block's pair forces, a force its sums read): about 40 ns
+// between cores that share an L3, 100 ns or more across a package's dies or sockets.
 // bench/thread-scaling runs it beside the engine's two-thread measurements.
 //
 //   bench_cores [ROUNDS [SECONDS]]   (1 round, about 1 s of each work per run)
 // Each round prints one line per kind of work:
 //   cores WORK alone A pair B C static S balanced D
+// and one for the handoff (one way: half the round trip, in ns):
+//   handoff one-way H ns round-trips COUNT
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -137,6 +146,53 @@ int measure_stepped(const char* name, int rounds, double target, const std::func
   return 0;
 }
 
+// The handoff: `target` seconds of round trips of one cache line between the two threads,
+// `rounds` times. (If the two threads share a core, on an oversubscribed machine, each turn
+// waits for the scheduler: the clock is read every 64 turns so that a round still ends.)
+int measure_handoff(int rounds, double target) {
+  struct alignas(64) Line {
+    std::atomic<long> turn{0};
+  };
+  static Line line;
+  for (int r = 0; r < rounds; ++r) {
+    line.turn.store(0);
+    long trips = 0;
+    double seconds = 0.0;
+    int team = 0;
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      team = omp_get_num_threads();
+      if (team == 2) {
+        const long mine = omp_get_thread_num();  // thread 0 moves on even turns, thread 1 on odd ones
+        const auto start = std::chrono::steady_clock::now();
+        for (long k = mine;; k += 2) {
+          long seen;
+          while ((seen = line.turn.load(std::memory_order_acquire)) != k && seen >= 0) {
+          }
+          if (seen < 0) break;  // thread 0 has stopped
+          if (mine == 0 && k % 128 == 0) {
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            if (elapsed > target) {
+              trips = k / 2;
+              seconds = elapsed;
+              line.turn.store(-1, std::memory_order_release);
+              break;
+            }
+          }
+          line.turn.store(k + 1, std::memory_order_release);
+        }
+      }
+    }
+    if (team != 2) {
+      std::fprintf(stderr, "bench_cores: OpenMP gave a team of %d threads, not 2 (OMP_THREAD_LIMIT?)\n", team);
+      return 2;
+    }
+    std::printf("handoff one-way %.1f ns round-trips %ld\n", 0.5e9 * seconds / static_cast<double>(std::max(1L, trips)), trips);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -153,6 +209,8 @@ int main(int argc, char** argv) {
     return rc;
   if (const int rc = measure_stepped("stepped", rounds, target, [](long iterations, int) { arithmetic(iterations); }))
     return rc;
-  return measure_stepped("stepped-stream", rounds, target,
-                         [&](long iterations, int t) { stream(iterations, arrays[t]); });
+  if (const int rc = measure_stepped("stepped-stream", rounds, target,
+                                     [&](long iterations, int t) { stream(iterations, arrays[t]); }))
+    return rc;
+  return measure_handoff(rounds, 0.25 * target);
 }
