@@ -13,6 +13,7 @@
 #include "command.hpp"
 #include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/case.hpp"
+#include "centridem/io/folder_lock.hpp"
 #include "centridem/io/outputs.hpp"
 #include "centridem/io/vtu.hpp"
 #include "centridem/study/chute_run.hpp"
@@ -95,8 +96,11 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
       fmt::print(stderr, "error: {}\n", e.what());
       return exit_bad_input;
     }
-    io::write_case_file(out / "case.toml", c);
   }
+  // Held to the end of the run: a second run in this folder (--force, --resume, a sweep's)
+  // is refused before it writes anything.
+  const io::FolderLock lock(out, io::run_lock_name, "run");
+  if (!resume) io::write_case_file(out / "case.toml", c);
   fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g}; contact kernel {})\n", version,
              case_file.string(), c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N,
              kernel::isa_name(kernel::best_isa()));

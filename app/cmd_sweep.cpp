@@ -1,19 +1,17 @@
 // `centridem sweep SWEEP.toml --out DIR`, `collect DIR`, `report DIR` (docs/sweep.md).
 #include "cmd_sweep.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/file.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <set>
 #include <thread>
 
 #include "centridem/io/case.hpp"
+#include "centridem/io/folder_lock.hpp"
 #include "centridem/io/outputs.hpp"
 #include "centridem/study/chute_run.hpp"
 #include "centridem/sweep/collect.hpp"
@@ -62,8 +60,14 @@ void prepare_sweep_folder(const fs::path& dir, bool force) {
   fs::create_directories(dir);
 }
 
-void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
+// The plan, case by case. A case folder whose run lock a live process holds is shown as
+// `running`, with that process; in a dry run, so is a sweep running in the folder, since the
+// plan then lists what that sweep has yet to do.
+void print_plan(const sweep::Sweep& s, const sweep::Plan& plan, const fs::path& dir, bool dry_run) {
   std::string text;
+  if (dry_run)
+    if (const auto holder = io::folder_lock_holder(dir, io::sweep_lock_name))
+      text += fmt::format("a sweep is running in {}: {}\n", dir.string(), *holder);
   if (!s.set.empty()) {
     text += "every case:";
     for (const auto& [k, v] : s.set) text += fmt::format(" {}={}", k, v);
@@ -73,14 +77,20 @@ void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
   std::set<std::string> finished(plan.finished.begin(), plan.finished.end()), now;
   for (const auto& t : plan.tasks)
     if (t.kind == sweep::Task::Kind::case_run) now.insert(t.name);
+  std::map<std::string, std::string> running;  // case -> the process running it
+  for (const auto& c : s.cases)
+    if (!finished.count(c.name))
+      if (const auto holder = io::folder_lock_holder(dir / c.name, io::run_lock_name)) running[c.name] = *holder;
   for (const auto& c : s.cases) {
-    const char* lot = finished.count(c.name) ? "finished" : now.count(c.name) ? "runs now" : "later";
+    const char* lot = finished.count(c.name) ? "finished" : running.count(c.name) ? "running" : now.count(c.name) ? "runs now" : "later";
     text += fmt::format("  {:<36} {:<9} {:<15}", c.name, lot, c.origin);
     for (const auto& [k, v] : c.params) text += fmt::format(" {}={}", k, v);
     if (!c.start_from.empty()) text += fmt::format("  (starts from {}, velocities x {:.4g})", c.start_from, c.start_velocity_scale);
     text += "\n";
   }
-  for (const auto& [name, why] : plan.rerun) text += fmt::format("rerun {}: {}\n", name, why);
+  for (const auto& [name, why] : plan.rerun)
+    if (!running.count(name)) text += fmt::format("rerun {}: {}\n", name, why);
+  for (const auto& [name, holder] : running) text += fmt::format("running {}: {}\n", name, holder);
   const auto to_run = static_cast<std::size_t>(std::count_if(
       plan.tasks.begin(), plan.tasks.end(), [](const sweep::Task& t) { return t.kind == sweep::Task::Kind::case_run; }));
   const std::size_t unfinished = s.cases.size() - plan.finished.size();
@@ -88,39 +98,27 @@ void print_plan(const sweep::Sweep& s, const sweep::Plan& plan) {
                       plan.finished.size(), to_run,
                       to_run < unfinished ? fmt::format(" now, {} left for later (--only)", unfinished - to_run) : "",
                       plan.tasks.size());
+  if (!running.empty() && !dry_run)
+    text += fmt::format("warning: {} of them {} running in another process: this sweep's run{} of {} will fail "
+                        "unless {} first\n",
+                        running.size(), running.size() == 1 ? "is" : "are", running.size() == 1 ? "" : "s",
+                        running.size() == 1 ? "it" : "them", running.size() == 1 ? "that process ends" : "those processes end");
   print_flush(text);
 }
 
-// One sweep at a time in a folder (a second one would run the same cases twice).
-class FolderLock {
- public:
-  explicit FolderLock(const fs::path& dir) : fd_(::open((dir / ".sweep.lock").c_str(), O_RDWR | O_CREAT, 0644)) {
-    if (fd_ >= 0 && ::flock(fd_, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
-      ::close(fd_);
-      throw io::CaseError(dir.string() + ": another sweep is running in this folder");
-    }
-  }
-  ~FolderLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FolderLock(const FolderLock&) = delete;
-  FolderLock& operator=(const FolderLock&) = delete;
-
- private:
-  int fd_;
-};
-
 struct Prepared {
   sweep::Plan plan;
-  std::unique_ptr<FolderLock> lock;
+  std::unique_ptr<io::FolderLock> lock;
 };
 
 // Everything but the running: checks, plan, manifest. Throws CaseError on a bad sweep.
 Prepared prepare(const sweep::Sweep& s, const SweepOptions& o, int threads, const nlohmann::json& run_info) {
   Prepared p;
   if (!o.dry_run) {
+    // A sweep running here is the first thing to say, before any objection to the folder.
+    if (fs::is_directory(o.out)) p.lock = std::make_unique<io::FolderLock>(o.out, io::sweep_lock_name, "sweep");
     prepare_sweep_folder(o.out, o.force);
-    p.lock = std::make_unique<FolderLock>(o.out);
+    if (!p.lock) p.lock = std::make_unique<io::FolderLock>(o.out, io::sweep_lock_name, "sweep");
   }
   p.plan = sweep::plan_sweep(s, fs::absolute(o.out), {threads, o.force});
   if (!o.only.empty()) p.plan = sweep::only_cases(p.plan, o.only);
@@ -207,7 +205,7 @@ int cmd_sweep(SweepOptions o) {
     print_flush(fmt::format("centridem {}: sweep {} -> {} under MPI: {} ranks x {} job{} x {} thread{}\n", version,
                             o.sweep_file.string(), o.out.string(), w.size, jobs, jobs == 1 ? "" : "s", threads,
                             threads == 1 ? "" : "s"));
-    print_plan(s, plan);
+    print_plan(s, plan, o.out, o.dry_run);
     if (o.dry_run) {
       sweep::mpi_release_workers(-1);
       return 0;
@@ -234,7 +232,7 @@ int cmd_sweep(SweepOptions o) {
   const sweep::Plan& plan = prepared.plan;
   print_flush(fmt::format("centridem {}: sweep {} -> {}: {} job{} x {} thread{}\n", version, o.sweep_file.string(),
                           o.out.string(), jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s"));
-  print_plan(s, plan);
+  print_plan(s, plan, o.out, o.dry_run);
   if (o.dry_run) return 0;
   const auto events = printer(plan, false, o.progress_every);
   const auto results = sweep::run_local(plan, exe, jobs, events);
