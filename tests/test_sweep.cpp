@@ -442,6 +442,35 @@ TEST(SweepRun, ProgressNamesEveryRunningTaskAtItsInterval) {
   fs::remove_all(dir);
 }
 
+// Of the ready tasks, the head of the longest chain of waiting tasks starts first, so that a
+// long chain of radii does not run alone at the end; equal chains keep the plan's order. Here
+// with one slot: a, c (alone) and b1 -> b2 -> b3, in that plan order.
+TEST(SweepRun, TheLongestChainOfWaitingTasksStartsFirst) {
+  sweep::Plan plan;
+  for (const auto& [name, start] : std::vector<std::pair<std::string, int>>{{"a", -1}, {"c", -1}, {"b1", -1}, {"b2", 2}, {"b3", 3}}) {
+    sweep::Task t;
+    t.name = name;
+    t.depends_on = start;
+    plan.tasks.push_back(t);
+  }
+  sweep::Scheduler sched(plan, {});
+  std::vector<std::string> order;
+  while (const auto t = sched.next()) {
+    order.push_back(plan.tasks[*t].name);
+    sched.finish(*t, {true, "", 1.0, 0});
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"b1", "b2", "a", "c", "b3"}));
+  EXPECT_TRUE(sched.done());
+
+  // With two slots, the chain's head and then the first of the equal ones; the chain goes on
+  // as soon as its head is done.
+  sweep::Scheduler two(plan, {});
+  EXPECT_EQ(two.next(), std::optional<std::size_t>(2));
+  EXPECT_EQ(two.next(), std::optional<std::size_t>(0));
+  two.finish(2, {true, "", 1.0, 0});
+  EXPECT_EQ(two.next(), std::optional<std::size_t>(3));
+}
+
 TEST(SweepPlan, FinishedCasesAreKeptBrokenAndStaleOnesRerun) {
   const fs::path dir = scratch("sweep-plan");
   write_text(dir / "sweep.toml", std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() +

@@ -383,9 +383,21 @@ Scheduler::Scheduler(const Plan& plan, const Events& events)
       state_(plan.tasks.size(), State::waiting),
       results_(plan.tasks.size()),
       started_at_(plan.tasks.size(), 0.0),
-      last_report_(now_seconds()) {}
+      last_report_(now_seconds()) {
+  // Each task lengthens the chains of all the tasks above it by one. (A plan's dependencies
+  // form a forest: one start per task, and no cycle.)
+  chain_.assign(plan.tasks.size(), 1);
+  for (std::size_t i = 0; i < plan.tasks.size(); ++i) {
+    std::size_t length = 1;
+    for (int up = plan.tasks[i].depends_on; up >= 0 && length <= plan.tasks.size(); up = plan.tasks[static_cast<std::size_t>(up)].depends_on) {
+      ++length;
+      chain_[static_cast<std::size_t>(up)] = std::max(chain_[static_cast<std::size_t>(up)], length);
+    }
+  }
+}
 
 std::optional<std::size_t> Scheduler::next() {
+  std::optional<std::size_t> pick;
   for (std::size_t i = 0; i < plan_.tasks.size(); ++i) {
     if (state_[i] != State::waiting) continue;
     const int dep = plan_.tasks[i].depends_on;
@@ -399,11 +411,13 @@ std::optional<std::size_t> Scheduler::next() {
       finish(i, {false, why == "interrupted" ? why : what + why, 0, 0});
       continue;
     }
-    state_[i] = State::running;
-    started_at_[i] = now_seconds();
-    return i;
+    if (!pick || chain_[i] > chain_[*pick]) pick = i;
   }
-  return std::nullopt;
+  if (pick) {
+    state_[*pick] = State::running;
+    started_at_[*pick] = now_seconds();
+  }
+  return pick;
 }
 
 void Scheduler::report_progress() {

@@ -99,8 +99,11 @@ TaskResult judge_task(const Task&, int wait_status, double seconds);
 std::vector<TaskResult> run_local(const Plan&, const std::filesystem::path& exe, int jobs, const Events&);
 bool interrupted();
 
-// The order in which tasks become ready: a case waits for its packing; a case whose packing
-// failed fails with it. Shared by the local pool and the MPI coordinator.
+// The order in which tasks become ready: a case waits for its packing or the case it starts
+// from; a case whose start failed fails with it. Of the ready tasks the one heading the longest
+// chain of tasks that wait on it goes first (then the plan's order): a long chain of radii
+// started late would run alone at the end while the other slots stand idle. Shared by the
+// local pool and the MPI coordinator.
 class Scheduler {
  public:
   Scheduler(const Plan&, const Events&);
@@ -118,6 +121,7 @@ class Scheduler {
   const Events& events_;
   enum class State { waiting, running, finished };
   std::vector<State> state_;
+  std::vector<std::size_t> chain_;  // per task: the most tasks in a row that start with it (itself included)
   std::vector<TaskResult> results_;
   std::vector<double> started_at_;  // steady-clock seconds
   double last_report_;
