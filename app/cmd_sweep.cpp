@@ -55,7 +55,7 @@ int collect_and_plot(const fs::path& dir, bool plots) {
 // A sweep's folder: empty, absent, or an earlier run of a sweep (which it resumes).
 void prepare_sweep_folder(const fs::path& dir, bool force) {
   if (fs::exists(dir) && !fs::is_directory(dir)) throw io::CaseError(dir.string() + " exists and is not a folder");
-  if (fs::exists(dir) && !fs::is_empty(dir) && !fs::exists(dir / "sweep.json") && !force)
+  if (fs::exists(dir) && !io::holds_only_locks(dir) && !fs::exists(dir / "sweep.json") && !force)
     throw io::CaseError(dir.string() + " is not empty and holds no sweep (no sweep.json); pass --force to use it anyway");
   fs::create_directories(dir);
 }

@@ -146,3 +146,30 @@ TEST(FolderLock, ASweepSaysWhatRunsInItsFolder) {
   EXPECT_EQ(plan.find("a sweep is running"), std::string::npos) << plan;
   EXPECT_NE(plan.find("centrifugal_N5_L5                    runs now"), std::string::npos) << plan;
 }
+
+// A lock file, taken just now or left by a killed holder, does not make a folder non-empty:
+// a sweep into an empty folder and a run into a folder left so are accepted.
+TEST(FolderLock, AFolderWithOnlyLockFilesCountsAsEmpty) {
+  const fs::path dir = fresh_folder("folder_lock_empty");
+  EXPECT_TRUE(io::holds_only_locks(dir));
+  { std::ofstream(dir / io::run_lock_name) << "pid 1 on gone, since 2026-01-01 00:00 UTC: centridem run\n"; }
+  EXPECT_TRUE(io::holds_only_locks(dir));
+  { std::ofstream(dir / "profiles.csv") << "y\n"; }
+  EXPECT_FALSE(io::holds_only_locks(dir));
+  fs::remove(dir / "profiles.csv");
+
+  // The sweep gets past its folder check (it holds its own lock there by then) and stops at
+  // --only, which matches nothing; the folder is left as it was.
+  const fs::path err = centridem::testing::test_path("folder_lock_empty_err.txt");
+  const std::string command = std::string(CENTRIDEM_EXE) + " sweep " + CENTRIDEM_SOURCE_DIR +
+                              "/examples/paper/sweep-quick.toml --out " + dir.string() + " --only no-such-case > /dev/null 2> " +
+                              err.string();
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string message = text_of(err);
+  EXPECT_EQ(message.find("is not empty"), std::string::npos) << message;
+  EXPECT_NE(message.find("no case left to run matches"), std::string::npos) << message;
+  EXPECT_TRUE(io::holds_only_locks(dir));
+  EXPECT_FALSE(fs::exists(dir / io::sweep_lock_name));
+}

@@ -111,6 +111,14 @@ FolderLock::~FolderLock() {
   ::close(fd_);
 }
 
+bool holds_only_locks(const std::filesystem::path& dir) {
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name != sweep_lock_name && name != run_lock_name) return false;
+  }
+  return true;
+}
+
 std::optional<std::string> folder_lock_holder(const std::filesystem::path& dir, const std::string& name) {
   const int fd = ::open((dir / name).c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return std::nullopt;

@@ -36,4 +36,8 @@ std::optional<std::string> folder_lock_holder(const std::filesystem::path& dir, 
 inline constexpr const char* sweep_lock_name = ".sweep.lock";
 inline constexpr const char* run_lock_name = ".run.lock";
 
+// Whether an existing folder holds nothing but lock files: a folder that a lock has just been
+// taken in, or that a killed holder left its file in, is as empty as it was.
+bool holds_only_locks(const std::filesystem::path& dir);
+
 }  // namespace centridem::io

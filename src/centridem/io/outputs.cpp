@@ -1,6 +1,7 @@
 #include "centridem/io/outputs.hpp"
 
 #include "centridem/io/binary.hpp"
+#include "centridem/io/folder_lock.hpp"
 
 #include <fmt/format.h>
 
@@ -43,7 +44,7 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& tex
 void prepare_output_folder(const std::filesystem::path& dir, bool force) {
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw std::runtime_error(dir.string() + " exists and is not a folder");
-  if (std::filesystem::exists(dir) && !std::filesystem::is_empty(dir) && !force)
+  if (std::filesystem::exists(dir) && !holds_only_locks(dir) && !force)
     throw std::runtime_error(dir.string() + " is not empty; pass --force to overwrite its results");
   std::filesystem::create_directories(dir);
 }
