@@ -453,7 +453,8 @@ TEST(SweepRun, TheLongestChainOfWaitingTasksStartsFirst) {
     t.depends_on = start;
     plan.tasks.push_back(t);
   }
-  sweep::Scheduler sched(plan, {});
+  const sweep::Events events;  // the scheduler keeps a reference
+  sweep::Scheduler sched(plan, events);
   std::vector<std::string> order;
   while (const auto t = sched.next()) {
     order.push_back(plan.tasks[*t].name);
@@ -464,7 +465,7 @@ TEST(SweepRun, TheLongestChainOfWaitingTasksStartsFirst) {
 
   // With two slots, the chain's head and then the first of the equal ones; the chain goes on
   // as soon as its head is done.
-  sweep::Scheduler two(plan, {});
+  sweep::Scheduler two(plan, events);
   EXPECT_EQ(two.next(), std::optional<std::size_t>(2));
   EXPECT_EQ(two.next(), std::optional<std::size_t>(0));
   two.finish(2, {true, "", 1.0, 0});

@@ -107,6 +107,9 @@ bool interrupted();
 class Scheduler {
  public:
   Scheduler(const Plan&, const Events&);
+  // Both are kept by reference, so temporaries would dangle.
+  Scheduler(Plan&&, const Events&) = delete;
+  Scheduler(const Plan&, Events&&) = delete;
   std::optional<std::size_t> next();  // a ready task, marked as started
   void finish(std::size_t task, const TaskResult&);
   bool done() const { return finished_ == plan_.tasks.size(); }
