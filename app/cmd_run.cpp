@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 
 #include "command.hpp"
 #include "centridem/engine/pair_kernel.hpp"
@@ -89,6 +90,11 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     throw io::CaseError("run: give a case file (or --resume DIR)");
   }
   const io::Case c = io::load_case(case_file, sets);
+  // Held to the end of the run: a second run in this folder (--force, --resume, a sweep's)
+  // is refused before it writes anything. Taken before the folder's other checks, so that a
+  // run in a busy folder is told who is busy there.
+  std::optional<io::FolderLock> lock;
+  if (fs::is_directory(out)) lock.emplace(out, io::run_lock_name, "run");
   if (!resume) {
     try {
       io::prepare_output_folder(out, force);
@@ -97,9 +103,7 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
       return exit_bad_input;
     }
   }
-  // Held to the end of the run: a second run in this folder (--force, --resume, a sweep's)
-  // is refused before it writes anything.
-  const io::FolderLock lock(out, io::run_lock_name, "run");
+  if (!lock) lock.emplace(out, io::run_lock_name, "run");
   if (!resume) io::write_case_file(out / "case.toml", c);
   fmt::print("centridem {}: {} ({} flowing particles, {}, N = {:g}; contact kernel {})\n", version,
              case_file.string(), c.domain.flowing_particles, scenario_name(c.field.scenario), c.field.N,

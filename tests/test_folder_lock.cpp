@@ -14,6 +14,8 @@
 
 #include "centridem/io/case.hpp"
 #include "centridem/io/folder_lock.hpp"
+#include "centridem/io/outputs.hpp"
+#include "centridem/sweep/runner.hpp"
 #include "helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -76,23 +78,33 @@ TEST(FolderLock, EndsWithItsHolderEvenOneKilledWithoutWarning) {
     }
     ::_exit(1);
   }
+  ::close(ready[1]);  // so that the read below ends if the child dies without writing
+  struct Reaper {      // the child goes, whatever the assertions below do
+    pid_t pid;
+    void kill() {
+      if (pid <= 0) return;
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+      pid = 0;
+    }
+    ~Reaper() { kill(); }
+  } reaper{child};
   char byte = 0;
-  ASSERT_EQ(::read(ready[0], &byte, 1), 1);
+  ASSERT_EQ(::read(ready[0], &byte, 1), 1) << "the child could not take the lock";
   const auto holder = io::folder_lock_holder(dir, io::run_lock_name);
   ASSERT_TRUE(holder);
   EXPECT_NE(holder->find("pid " + std::to_string(child) + " on "), std::string::npos) << *holder;
   EXPECT_THROW(io::FolderLock(dir, io::run_lock_name, "run"), io::CaseError);
-  ::kill(child, SIGKILL);
-  ::waitpid(child, nullptr, 0);
+  reaper.kill();
   EXPECT_TRUE(fs::exists(dir / io::run_lock_name)) << "a killed holder cannot remove its file";
   EXPECT_FALSE(io::folder_lock_holder(dir, io::run_lock_name)) << "but the kernel has released its lock";
   EXPECT_NO_THROW(io::FolderLock(dir, io::run_lock_name, "run"));
   ::close(ready[0]);
-  ::close(ready[1]);
 }
 
 // `centridem run` into a folder another run holds is refused with status 2 before it writes
-// anything, whether it would resume there or start again (--force).
+// anything, and told who holds it, whether it would resume there or start again (with or
+// without --force).
 TEST(FolderLock, ARunIsRefusedInAFolderAnotherRunHolds) {
   const fs::path dir = fresh_folder("folder_lock_run");
   const fs::path quick = fs::path(CENTRIDEM_SOURCE_DIR) / "examples" / "quick.toml";
@@ -101,7 +113,8 @@ TEST(FolderLock, ARunIsRefusedInAFolderAnotherRunHolds) {
   const io::FolderLock other_run(dir, io::run_lock_name, "run");
   const fs::path err = centridem::testing::test_path("folder_lock_run_err.txt");
   const std::string exe = CENTRIDEM_EXE;
-  for (const std::string& args : {" run --resume " + dir.string(), " run " + quick.string() + " --out " + dir.string() + " --force"}) {
+  for (const std::string& args : {" run --resume " + dir.string(), " run " + quick.string() + " --out " + dir.string() + " --force",
+                                  " run " + quick.string() + " --out " + dir.string()}) {
     const int status = std::system((exe + args + " > /dev/null 2> " + err.string()).c_str());
     ASSERT_TRUE(WIFEXITED(status)) << args;
     EXPECT_EQ(WEXITSTATUS(status), 2) << args;
@@ -172,4 +185,38 @@ TEST(FolderLock, AFolderWithOnlyLockFilesCountsAsEmpty) {
   EXPECT_NE(message.find("no case left to run matches"), std::string::npos) << message;
   EXPECT_TRUE(io::holds_only_locks(dir));
   EXPECT_FALSE(fs::exists(dir / io::sweep_lock_name));
+}
+
+// A run's folder check takes a folder with only a lock file as empty, and any other file as
+// results to keep (unless --force).
+TEST(FolderLock, ARunsFolderCheckLooksPastLockFiles) {
+  const fs::path dir = fresh_folder("folder_lock_output");
+  { std::ofstream(dir / io::run_lock_name) << "left by a run killed outright\n"; }
+  EXPECT_NO_THROW(io::prepare_output_folder(dir, false));
+  { std::ofstream(dir / "summary.json") << "{}"; }
+  EXPECT_THROW(io::prepare_output_folder(dir, false), std::runtime_error);
+  EXPECT_NO_THROW(io::prepare_output_folder(dir, true));
+}
+
+// A sweep leaves a case folder that another process runs in as it is: the case fails at once
+// with the holder named, and its summary and log are untouched.
+TEST(FolderLock, ASweepLeavesACaseFolderAnotherProcessRunsIn) {
+  const fs::path dir = fresh_folder("folder_lock_case");
+  { std::ofstream(dir / "summary.json") << "the other run's"; }
+  { std::ofstream(dir / "run.log") << "the other run's log"; }
+  sweep::Plan plan;
+  sweep::Task t;
+  t.name = "busy";
+  t.args = {"--version"};  // never started
+  t.out = dir;
+  t.log = dir / "run.log";
+  plan.tasks.push_back(t);
+  const io::FolderLock other_run(dir, io::run_lock_name, "run");
+  const sweep::Events events;
+  const auto results = sweep::run_local(plan, CENTRIDEM_EXE, 1, events);
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_FALSE(results[0].ok);
+  EXPECT_NE(results[0].error.find("another process is running it (" + this_pid), std::string::npos) << results[0].error;
+  EXPECT_EQ(text_of(dir / "summary.json"), "the other run's");
+  EXPECT_EQ(text_of(dir / "run.log"), "the other run's log");
 }

@@ -69,7 +69,13 @@ bool same_file(int fd, const std::filesystem::path& path) {
 
 FolderLock::FolderLock(const std::filesystem::path& dir, const std::string& name, const std::string& what)
     : path_(dir / name) {
-  for (;;) {
+  for (int attempt = 0;; ++attempt) {
+    // (A file system whose inodes never match between fstat and stat would keep this loop going.)
+    if (attempt == 8) {
+      fmt::print(stderr, "warning: cannot lock {}: it keeps changing under the lock; nothing stops a second {} in this folder\n",
+                 path_.string(), what);
+      return;
+    }
     const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) {
       fmt::print(stderr, "warning: cannot create {} ({}): nothing stops a second {} in this folder\n", path_.string(),

@@ -5,8 +5,10 @@
 // The lock is an advisory flock on a file in the folder, which the kernel releases when the
 // holding process ends, however it ends (a crash or SIGKILL leaves no stale lock). The file
 // says who holds it (pid, host, since when, command line), so that whoever is refused learns
-// which process to wait for or stop; it is removed on release. On a file system without
-// flock the lock is skipped with a warning: nothing stops a second process there.
+// which process to wait for or stop; it is removed on release. Where flock fails the lock is
+// skipped with a warning: nothing stops a second process there. Some network file systems take
+// flock without complaint but lock only within one machine (NFS mounted nolock or
+// local_lock=flock, Lustre with localflock): processes on other nodes are then not stopped.
 #include <filesystem>
 #include <optional>
 #include <string>

@@ -21,6 +21,8 @@
 #include <thread>
 #include <toml++/toml.h>
 
+#include "centridem/io/folder_lock.hpp"
+
 extern char** environ;
 
 namespace fs = std::filesystem;
@@ -277,6 +279,10 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
 
 pid_t spawn_task(const fs::path& exe, const Task& t) {
   if (t.kind == Task::Kind::case_run) {
+    // A case folder another process is running in is left as it is (its run would refuse this
+    // one anyway, but only after the old summary and the log had gone).
+    if (const auto holder = io::folder_lock_holder(t.out, io::run_lock_name))
+      throw std::runtime_error(fmt::format("another process is running it ({}); its folder was left as it is", *holder));
     fs::create_directories(t.out);
     fs::remove(t.out / "summary.json");  // complete only once this run has finished
   } else {
