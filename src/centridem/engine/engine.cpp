@@ -392,8 +392,9 @@ void Engine::pair_forces(int t) {
   const kernel::PairList list{b.owners.data(), b.partners.data(), b.damping_scale.data(), spheres_.data()};
   b.reset(p.size());
   static const std::vector<kernel::Isa> candidates = kernel::tuning_candidates();
-  const bool tuning = candidates.size() == 2 && b.tuned < 2 * ThreadForces::tuning_rounds;
-  const int trial = b.tuned % 2;
+  const std::size_t rounds = candidates.size() * ThreadForces::tuning_rounds;
+  const bool tuning = candidates.size() > 1 && b.tuned < rounds;
+  const std::size_t trial = b.tuned % candidates.size();
   const kernel::Isa isa = tuning ? candidates[trial] : candidates.size() == 1 ? candidates[0] : b.isa;
   const auto start = std::chrono::steady_clock::now();
   constexpr std::size_t batch = kernel::ContactBatch::capacity;
@@ -406,7 +407,8 @@ void Engine::pair_forces(int t) {
   if (tuning) {
     // The best of each: a busy host only ever adds time.
     b.fastest[trial] = std::min(b.fastest[trial], std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    if (++b.tuned == 2 * ThreadForces::tuning_rounds) b.isa = candidates[b.fastest[1] < b.fastest[0] ? 1 : 0];
+    if (++b.tuned == rounds)
+      b.isa = candidates[std::min_element(b.fastest.begin(), b.fastest.begin() + candidates.size()) - b.fastest.begin()];
   }
 }
 

@@ -2,6 +2,7 @@
 // The one loop that owns the time step (PHYSICS.md section 3): half kick, half Coriolis
 // rotation, drift and periodic wrap, half rotation, forces at the new positions, half kick.
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <limits>
 #include <memory>
@@ -85,12 +86,16 @@ class Engine {
     std::vector<std::uint32_t> owners, partners;
     std::vector<double> damping_scale;
     std::size_t entries = 0;
-    // The kernel's variant, and its tuning: the first 2 x tuning_rounds force computations
-    // alternate between two candidates, and the one with the shorter best time is kept.
+    // The kernel's variant, and its tuning: the first candidates x tuning_rounds force
+    // computations go round the candidates, and the one with the shortest best time is kept.
     static constexpr int tuning_rounds = 8;
     kernel::Isa isa = kernel::best_isa();
-    int tuned = 0;
-    double fastest[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    std::size_t tuned = 0;
+    std::array<double, kernel::max_tuning_candidates> fastest = [] {
+      std::array<double, kernel::max_tuning_candidates> none;
+      none.fill(std::numeric_limits<double>::infinity());
+      return none;
+    }();
     // Per wall: the free particles of this block closer to it than the shortlists' margin (m)
     // at their making, in increasing order.
     std::vector<std::vector<std::uint32_t>> near_wall;

@@ -73,7 +73,7 @@ Isa best_isa() {
 std::vector<Isa> tuning_candidates() {
   if (std::getenv("CENTRIDEM_KERNEL_ISA")) return {best_isa()};
   const auto isas = supported_isas();
-  if (isas.back() == Isa::avx512_gather) return {Isa::avx512_gather, Isa::avx512};
+  if (isas.back() == Isa::avx512_gather) return {Isa::avx512_gather, Isa::avx512, Isa::avx2};
   return {isas.back()};
 }
 

@@ -59,9 +59,12 @@ std::vector<Isa> supported_isas();  // by this build and CPU, best last
 // The last supported one, or the one the environment names: CENTRIDEM_KERNEL_ISA=baseline,
 // avx2, avx512 or avx512-gather.
 Isa best_isa();
-// The variants the engine times against each other on its first steps, keeping the faster:
-// both AVX-512 ones where the CPU has them (whether the hardware's gathers pay depends on the
-// host), else best_isa() alone.
+// The variants the engine times against each other on its first steps, keeping the fastest:
+// where the CPU has AVX-512, both AVX-512 ones and the AVX2 one (whether the hardware's
+// gathers pay, and whether the AVX2 variant's sphere records beat the wider vectors, depends
+// on the host: docs/performance.md, sessions 8 and 15), else best_isa() alone. At most
+// max_tuning_candidates of them.
+inline constexpr std::size_t max_tuning_candidates = 3;
 std::vector<Isa> tuning_candidates();
 // Whether the variant reads PairList::spheres (the others read the particles' arrays).
 bool reads_spheres(Isa);
