@@ -95,6 +95,39 @@ TEST(Chute, SettledPileWeighsItsMassOnTheBase) {
   EXPECT_LT(std::abs(mean.z) / weight, 1e-3);
 }
 
+// A run ends with its profile fits: one that cannot be made costs that model's I, never the
+// run's summary (a flow measured far from steady made the article model's Gauss-Newton give up).
+TEST(ProfileFit, AFitThatFailsIsReportedAsNaNAndTheRunGoesOn) {
+  theory::FlowParams fp;
+  fp.h = 36e-3;
+  fp.d = 1e-3;
+  fp.phi = 0.57;
+  fp.slope = 24.0 * std::numbers::pi / 180.0;
+  fp.g_eff = 50 * 9.81;
+  fp.omega = 84.0;
+  std::vector<double> y, u;
+  for (int k = 1; k <= 30; ++k) {
+    y.push_back(fp.h * k / 30.0);
+    u.push_back(theory::bagnold_velocity(y.back(), 0.17, fp));
+  }
+  const theory::FitResult fitted = study::fit_profile("bagnold", y, u, fp);
+  EXPECT_NEAR(fitted.I, 0.17, 1e-9);
+  EXPECT_NEAR(fitted.r2, 1.0, 1e-12);
+
+  // Every point above the flow: no model can be fitted.
+  const std::vector<double> above{2 * fp.h, 3 * fp.h}, speeds{1.0, 1.1};
+  for (const char* model : {"bagnold", "local", "article", "column"}) {
+    SCOPED_TRACE(model);
+    const theory::FitResult f = study::fit_profile(model, above, speeds, fp);
+    EXPECT_EQ(f.model, model);
+    EXPECT_TRUE(std::isnan(f.I));
+    EXPECT_TRUE(std::isnan(f.I_error));
+    EXPECT_TRUE(std::isnan(f.r2));
+  }
+  // A name that is no model is the caller's error, not the profile's.
+  EXPECT_THROW(study::fit_profile("linear", y, u, fp), std::invalid_argument);
+}
+
 // The balance the runs report (study::body_force_balance): the field at the flowing mass's
 // centre plus Coriolis at its mean velocity. In the rotating frame the axis is at distance R
 // above the base centre C, perpendicular to the slope, so a centre at height y above C feels

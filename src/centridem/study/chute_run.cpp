@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/binary.hpp"
@@ -143,8 +144,23 @@ double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::strin
   const auto fp = flow_params(r, c);
   if (model == "bagnold") return theory::bagnold_velocity(y, r.bagnold_fit.I, fp);
   for (const auto& f : r.coriolis_fits)
-    if (f.model == model) return theory::coriolis_velocity(theory::parse_coriolis_model(model), y, f.I, fp);
+    if (f.model == model && std::isfinite(f.I))
+      return theory::coriolis_velocity(theory::parse_coriolis_model(model), y, f.I, fp);
   return std::nan("");
+}
+
+theory::FitResult fit_profile(const std::string& model, const std::vector<double>& y, const std::vector<double>& u,
+                              const theory::FlowParams& fp) {
+  const bool bagnold = model == "bagnold";
+  const auto coriolis_model = bagnold ? theory::CoriolisModel{} : theory::parse_coriolis_model(model);  // a bad name throws
+  try {
+    return bagnold ? theory::fit_bagnold(y, u, fp) : theory::fit_coriolis(coriolis_model, y, u, fp);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: the %s model does not fit the velocity profile (%s): its I is left out\n",
+                 model.c_str(), e.what());
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {nan, nan, nan, model};
+  }
 }
 
 namespace {
@@ -573,10 +589,11 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
       ys.push_back(r.profiles.y[k]);
       us.push_back(r.profiles.ux[k]);
     }
-  r.bagnold_fit = theory::fit_bagnold(ys, us, fp);
+  r.bagnold_fit = fit_profile("bagnold", ys, us, fp);
   r.headline_fit = r.bagnold_fit;
   if (c.field.scenario == Scenario::centrifugal_coriolis) {
-    for (auto m : theory::all_coriolis_models) r.coriolis_fits.push_back(theory::fit_coriolis(m, ys, us, fp));
+    for (auto m : theory::all_coriolis_models)
+      r.coriolis_fits.push_back(fit_profile(std::string(theory::to_string(m)), ys, us, fp));
     r.headline_fit = r.coriolis_fits.front();
   }
   r.wall_time = std::chrono::duration<double>(Clock::now() - t_start).count();

@@ -133,8 +133,15 @@ struct Interrupted : std::runtime_error {
 
 ChuteResult run_chute(const io::Case&, const RunOptions&);
 
-// The fitted profile model named `model` ("bagnold", "local", "article", "column") at y.
+// The fitted profile model named `model` ("bagnold", "local", "article", "column") at y;
+// NaN where that model's fit failed.
 double fitted_velocity(const ChuteResult&, const io::Case&, const std::string& model, double y);
+// The profile (y, u) fitted with `model` ("bagnold" or a Coriolis model's name). A profile
+// the model cannot fit (a flow far from steady, a measurement too short) costs the run that
+// model's I, not its summary: the result then has I, I_error and r2 NaN, and the reason is
+// printed to stderr.
+theory::FitResult fit_profile(const std::string& model, const std::vector<double>& y, const std::vector<double>& u,
+                              const theory::FlowParams&);
 // The flow as the mu(I) theory sees it: a measured flow height h (m) and solid fraction phi*,
 // and the case's field; omega (rad/s) counts only in the centrifugal+coriolis scenario. The one
 // mapping from a chute to theory::FlowParams, for the run and for collect alike.
