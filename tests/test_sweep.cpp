@@ -33,8 +33,10 @@ using namespace centridem;
 namespace {
 
 // Summary keys that time the run: the only ones allowed to differ between equal runs.
+// What depends on the host's speed, not on the physics: the timings, and the kernel variant
+// the engine picked by timing its candidates (every variant gives the same bits).
 const char* const timing_keys[] = {"wall_time", "particle_steps_per_second", "loop_time",
-                                   "loop_particle_steps_per_second"};
+                                   "loop_particle_steps_per_second", "kernel_isa"};
 
 
 const fs::path source_dir = CENTRIDEM_SOURCE_DIR;
