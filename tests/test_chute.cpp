@@ -97,7 +97,7 @@ TEST(Chute, SettledPileWeighsItsMassOnTheBase) {
 
 // A run ends with its profile fits: one that cannot be made costs that model's I, never the
 // run's summary (a flow measured far from steady made the article model's Gauss-Newton give up).
-TEST(ProfileFit, AFitThatFailsIsReportedAsNaNAndTheRunGoesOn) {
+TEST(ProfileFit, AFitThatFailsIsReportedAsNaNInsteadOfThrowing) {
   theory::FlowParams fp;
   fp.h = 36e-3;
   fp.d = 1e-3;

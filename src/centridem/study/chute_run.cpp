@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 #include "centridem/engine/pair_kernel.hpp"
 #include "centridem/io/binary.hpp"
@@ -151,10 +152,10 @@ double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::strin
 
 theory::FitResult fit_profile(const std::string& model, const std::vector<double>& y, const std::vector<double>& u,
                               const theory::FlowParams& fp) {
-  const bool bagnold = model == "bagnold";
-  const auto coriolis_model = bagnold ? theory::CoriolisModel{} : theory::parse_coriolis_model(model);  // a bad name throws
+  std::optional<theory::CoriolisModel> coriolis;
+  if (model != "bagnold") coriolis = theory::parse_coriolis_model(model);  // a bad name throws
   try {
-    return bagnold ? theory::fit_bagnold(y, u, fp) : theory::fit_coriolis(coriolis_model, y, u, fp);
+    return coriolis ? theory::fit_coriolis(*coriolis, y, u, fp) : theory::fit_bagnold(y, u, fp);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "warning: the %s model does not fit the velocity profile (%s): its I is left out\n",
                  model.c_str(), e.what());
