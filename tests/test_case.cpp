@@ -44,6 +44,14 @@ TEST(CaseFile, DefaultsAreTheReferenceStudy) {
   EXPECT_EQ(c.field.scenario, Scenario::centrifugal_coriolis);
 }
 
+TEST(CaseFile, IntegersBeyondTwoToThe53ReadAsTheNearestDouble) {
+  const io::Case c = io::parse_case("[field]\ng_extra = [9007199254740993, 0, -1]\n", "x.toml",
+                                    {"material.density=9007199254740993"});
+  EXPECT_EQ(c.field.g_extra[0], 9007199254740992.0);  // 2^53 + 1 rounds to 2^53
+  EXPECT_EQ(c.field.g_extra[2], -1.0);
+  EXPECT_EQ(c.material.density, 9007199254740992.0);
+}
+
 TEST(CaseFile, OverridesTakeTomlValuesAndBareStrings) {
   const io::Case c = io::parse_case("[field]\nN = 5\n", "x.toml", {"field.N=20", "run.seed=3", "field.scenario=Ng"});
   EXPECT_DOUBLE_EQ(c.field.N, 20);
@@ -70,6 +78,9 @@ TEST(CaseFile, OutOfRangeValuesNameTheAllowedRange) {
   expect_mentions(error_of("[material]\nrestitution = 0\n"), {"material.restitution", "(0, 1]"});
   expect_mentions(error_of("[field]\nslope_deg = 90\n"), {"field.slope_deg", "90", "(0, 90)"});
   expect_mentions(error_of("[field]\nN = 0\n"), {"field.N", "out of range"});
+  // An integer beyond 2^53 has no exact double; it is read as the nearest one (the fuzzer's
+  // crash-d49becf5: the parser threw std::bad_optional_access instead).
+  expect_mentions(error_of("", {"field.N=211111111111111911"}), {"field.N", "out of range", "(0, 10000]"});
   expect_mentions(error_of("[field]\nsense = 2\n"), {"field.sense", "+1 or -1"});
   expect_mentions(error_of("[field]\nscenario = \"coriolis\"\n"), {"field.scenario", "\"centrifugal+coriolis\""});
 }

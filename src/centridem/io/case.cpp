@@ -49,10 +49,18 @@ struct Key {
   std::function<void(Case&, const toml::node&)> assign;
 };
 
+// A number node (integer or float) as a double. toml++ gives no double for an integer it
+// cannot hold exactly (beyond 2^53), so integers are converted here, to the nearest double,
+// as a float literal of that size would be.
+double real_value(const toml::node& n) {
+  if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
+  return n.as_floating_point()->get();
+}
+
 template <class Set>
 Key real(std::string key, std::string unit, double def, Bound b, std::string doc, Set set) {
   Key k{std::move(key), Kind::real, std::move(unit), def, "", b, {}, std::move(doc), {}};
-  k.assign = [set](Case& c, const toml::node& n) { set(c, n.value<double>().value()); };
+  k.assign = [set](Case& c, const toml::node& n) { set(c, real_value(n)); };
   return k;
 }
 template <class Set>
@@ -124,7 +132,7 @@ const std::vector<Key>& schema() {
       Key g{"field.g_extra", Kind::vec3, "m/s^2", 0, "[0, 0, 0]", {}, {}, "extra constant gravity (x, y, z), local frame", {}};
       g.assign = [](Case& c, const toml::node& n) {
         const auto& a = *n.as_array();
-        for (int i = 0; i < 3; ++i) c.field.g_extra[i] = a[i].value<double>().value();
+        for (int i = 0; i < 3; ++i) c.field.g_extra[i] = real_value(a[i]);
       };
       k.push_back(std::move(g));
     }
@@ -241,7 +249,7 @@ void check_value(const Key& k, const toml::node& n, const std::string& source) {
   switch (k.kind) {
     case Kind::real: {
       if (!n.is_number()) type_error();
-      const double v = *n.value<double>();
+      const double v = real_value(n);
       if (!std::isfinite(v) || !k.bound.contains(v))
         fail(source, k.key, fmt::format("value {} is out of range; allowed {} ({})", got, range_string(k), k.unit));
       break;
