@@ -145,8 +145,8 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   const double d = c.material.diameter;
   fmt::print("\nsummary ({}):\n", scenario_name(c.field.scenario));
   fmt::print("  H0 = {:.2f} d, h = {:.2f} d, phi* = {:.4f}\n", r.H0 / d, r.flow.h / d, r.flow.phi_star);
-  fmt::print("  steady: {} at t = {:.4f} s; measured over {:g} s\n", r.steady ? "yes" : "NO (max_flow_time reached)",
-             r.steady_time, c.run.measure_time);
+  fmt::print("  measured over {:g} s from t = {:.4f} s: {}\n", c.run.measure_time, r.steady_time,
+             study::measurement_start_text(c, r));
   fmt::print("  surface velocity u(h) = {:.5g} m/s, u* = {:.5g} m/s, Fr = {:.4g}\n", r.surface_velocity, r.u_star, r.froude);
   fmt::print("  f_b/(m N g) = {:.4f}, mu_eff = {:.4f} (tan zeta = {:.4f})\n", r.basal_force_ratio, r.mu_eff,
              std::tan(c.field.slope_deg * std::numbers::pi / 180));

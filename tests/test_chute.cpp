@@ -250,6 +250,25 @@ TEST(Chute, SameCaseSameThreadsSameBits) {
   omp_set_num_threads(omp_get_num_procs());
 }
 
+TEST(MeasurementStart, OnlyTheDetectorCallsAFlowSteady) {
+  study::ChuteResult r;
+  r.steady_time = 0.3;
+  r.surface_drift = -0.031;
+  r.surface_drift_error = 0.004;
+  const io::Case fixed = small_case({"run.steady=\"fixed\""});
+  const io::Case detect = small_case({"run.steady=\"detect\""});
+  r.steady = true;  // what a checkpoint of an older build says of a fixed start
+  EXPECT_EQ(study::measurement_start(fixed, r), "fixed");
+  EXPECT_EQ(study::measurement_start_text(fixed, r),
+            "fixed at 0.3 s of flow, steadiness not checked (u(h) drifted -3.1% +/- 0.4% while measured)");
+  EXPECT_EQ(study::measurement_start(detect, r), "detected");
+  EXPECT_EQ(study::measurement_start_text(detect, r).rfind("steady (detected) at 0.3 s of flow", 0), 0u);
+  r.steady = false;
+  EXPECT_EQ(study::measurement_start(detect, r), "max_flow_time");
+  r.surface_drift = std::nan("");
+  EXPECT_EQ(study::measurement_start_text(detect, r), "NOT steady: max_flow_time reached at 0.3 s of flow");
+}
+
 TEST(Chute, PackingFileRoundTripsBitForBit) {
   const io::Case c = small_case();
   System s = scenario::build_chute(c);
@@ -289,6 +308,18 @@ TEST(CommandLine, TinyRunWritesEveryDocumentedOutput) {
   EXPECT_GT(j["H0_d"].get<double>(), 5.0);
   EXPECT_LT(j["H0_d"].get<double>(), 15.0);
   EXPECT_EQ(j["fits"].size(), 4u);  // bagnold + three Coriolis models
+  // quick.toml starts measuring at a fixed time: the summary says so and calls nothing steady.
+  EXPECT_EQ(j["measurement_start"], "fixed");
+  EXPECT_TRUE(j["steady"].is_null());
+  EXPECT_EQ(j["measurement_start_text"].get<std::string>().rfind("fixed at 0.004 s of flow, steadiness not checked", 0), 0u)
+      << j["measurement_start_text"];
+  {
+    std::ifstream log(dir.string() + ".log");
+    const std::string printed((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+    EXPECT_NE(printed.find("from t = 0.0040 s: fixed at 0.004 s of flow, steadiness not checked"), std::string::npos)
+        << printed;
+    EXPECT_EQ(printed.find("steady: yes"), std::string::npos);
+  }
   // A second run into the same folder is refused without --force, and the folder kept.
   const std::string again = std::string(CENTRIDEM_EXE) + " run " + CENTRIDEM_SOURCE_DIR + "/examples/quick.toml --out " +
                             dir.string() + " > /dev/null 2>&1";

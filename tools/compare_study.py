@@ -56,8 +56,13 @@ def case_table(folder, rows):
     for r in rows:
         def cell(key, digits=4):
             return with_error(r, key, digits) or "-"
-        steady = f"{r['steady_time']:.3g}" if r.get("steady") == "true" and isinstance(r.get("steady_time"), float) \
-            else "never (measured at the budget's end)"
+        t0 = f"{r['steady_time']:.3g}" if isinstance(r.get("steady_time"), float) else "-"
+        if r.get("measurement_start") == "fixed":
+            steady = f"not checked (measured from {t0}, fixed)"
+        elif r.get("steady") == "true":
+            steady = t0
+        else:
+            steady = "never (measured at the budget's end)"
         wall = f"{r['wall_time'] / 60:.0f}" if isinstance(r.get("wall_time"), float) else "-"
         lines.append(f"| {r['case']} | {start.get(r['case'], '-')} | {steady} | {r.get('flow_time', 0):.3g} | {wall} | "
                      f"{cell('surface_velocity')} | {cell('mu_eff')} | {cell('basal_force_ratio')} | {cell('phi_star')} | "

@@ -93,7 +93,10 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["I_fit_error"] = number(r.headline_fit.I_error);
   j["I_fit_r2"] = number(r.headline_fit.r2);
   j["I_fit_model"] = r.headline_fit.model;
-  j["steady"] = r.steady;
+  // Only the detector can call a flow steady; with a fixed start the question was not asked.
+  j["steady"] = c.run.steady == "detect" ? nlohmann::json(r.steady) : nlohmann::json(nullptr);
+  j["measurement_start"] = study::measurement_start(c, r);
+  j["measurement_start_text"] = study::measurement_start_text(c, r);
   j["steady_time"] = number(r.steady_time);
   j["flow_time"] = r.flow_time;
   j["settle_time"] = r.settle_time;

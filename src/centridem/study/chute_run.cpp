@@ -150,6 +150,22 @@ double fitted_velocity(const ChuteResult& r, const io::Case& c, const std::strin
   return std::nan("");
 }
 
+std::string measurement_start(const io::Case& c, const ChuteResult& r) {
+  if (c.run.steady == "fixed") return "fixed";
+  return r.steady ? "detected" : "max_flow_time";
+}
+
+std::string measurement_start_text(const io::Case& c, const ChuteResult& r) {
+  const std::string kind = measurement_start(c, r);
+  std::string text = kind == "fixed"      ? fmt::format("fixed at {:.4g} s of flow, steadiness not checked", r.steady_time)
+                     : kind == "detected" ? fmt::format("steady (detected) at {:.4g} s of flow", r.steady_time)
+                                          : fmt::format("NOT steady: max_flow_time reached at {:.4g} s of flow", r.steady_time);
+  if (std::isfinite(r.surface_drift))
+    text += fmt::format(" (u(h) drifted {:+.1f}% +/- {:.1f}% while measured)", 100 * r.surface_drift,
+                        100 * r.surface_drift_error);
+  return text;
+}
+
 theory::FitResult fit_profile(const std::string& model, const std::vector<double>& y, const std::vector<double>& u,
                               const theory::FlowParams& fp) {
   std::optional<theory::CoriolisModel> coriolis;
@@ -453,7 +469,6 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   }
   if (!resumed_in_measurement) {
     flow.done = true;
-    if (c.run.steady == "fixed") r.steady = true;
     r.steady_time = s.time;
     checkpoint_now();
   }

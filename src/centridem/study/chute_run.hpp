@@ -52,8 +52,8 @@ struct ChuteResult {
   bool settled = false;
   bool packing_loaded = false;
   bool started_from_state = false;
-  bool steady = false;
-  double steady_time = 0;      // s after the field was switched on
+  bool steady = false;         // the detector found the flow steady (never with run.steady = "fixed")
+  double steady_time = 0;      // s after the field was switched on: when the measurement started
   double flow_time = 0;        // s, total including measurement
   double omega = 0, R = 0;     // rad/s, m (rotating scenarios)
   double flowing_mass = 0;     // kg
@@ -132,6 +132,16 @@ struct Interrupted : std::runtime_error {
 };
 
 ChuteResult run_chute(const io::Case&, const RunOptions&);
+
+// How the measurement's start was chosen: "detected" (the steady-state detector fired),
+// "max_flow_time" (it never fired: measured anyway, not steady) or "fixed" (at
+// run.steady_time, steadiness not checked). A fixed start is no verdict on steadiness, so
+// the summary never calls it steady.
+std::string measurement_start(const io::Case&, const ChuteResult&);
+// The same for a reader, with the time and the drift of the top layer's velocity while
+// measured, e.g. "fixed at 0.05 s of flow, steadiness not checked (u(h) drifted -3.1% +/- 0.4%
+// while measured)".
+std::string measurement_start_text(const io::Case&, const ChuteResult&);
 
 // The fitted profile model named `model` ("bagnold", "local", "article", "column") at y;
 // NaN where that model's fit failed.

@@ -201,8 +201,8 @@ fs::path write_report(const fs::path& dir) {
   if (table.size() > 0) {
     static const std::vector<std::string> shown{
         "case", "status", "scenario", "N", "log_R_over_H0", "R_over_h", "H0_d", "flow_height_d", "phi_star", "I_fit",
-        "I_fit_error", "I_fit_r2", "surface_velocity", "u_star", "froude", "basal_force_ratio", "mu_eff", "steady",
-        "steady_time", "wall_time", "error"};
+        "I_fit_error", "I_fit_r2", "surface_velocity", "u_star", "froude", "basal_force_ratio", "mu_eff",
+        "measurement_start", "steady", "steady_time", "wall_time", "error"};
     std::vector<int> cols;
     for (const auto& s : shown)
       if (const int c = column(s); c >= 0) cols.push_back(c);
