@@ -45,6 +45,40 @@ def exponent_text(f):
     return f"{f['exponent']:.3f}" + (f" +/- {err:.3f}" if err is not None else " (2 points, no error bar)")
 
 
+def slope(x, y):
+    """Least-squares slope of y on x and its standard error from the residuals."""
+    n = len(x)
+    mx, my = sum(x) / n, sum(y) / n
+    sxx = sum((a - mx) ** 2 for a in x)
+    b = sum((a - mx) * (c - my) for a, c in zip(x, y)) / sxx
+    res = sum((c - my - b * (a - mx)) ** 2 for a, c in zip(x, y))
+    return b, math.sqrt(res / (n - 2) / sxx) if n > 2 else float("nan")
+
+
+def exponent_without_phi(f, rows):
+    """The exponent of I(N) with the captions' u* (I sqrt(phi*)): a + b/2, b the exponent of phi*
+    over the same cases, the two errors added in quadrature."""
+    same = [r for r in rows if r.get("scenario") == f["scenario"] and isinstance(r.get("phi_star"), float)
+            and isinstance(r.get("N"), float)
+            and (f.get("log_R_over_H0") is None or r.get("log_R_over_H0") == f["log_R_over_H0"])]
+    if len(same) < 3:
+        return None
+    b, b_err = slope([math.log(r["N"]) for r in same], [math.log(r["phi_star"]) for r in same])
+    err = f.get("error") if f.get("error") is not None else f.get("error_from_points")
+    return f"{f['exponent'] + b / 2:.3f} +/- {math.hypot(err or 0.0, b_err / 2):.3f}"
+
+
+def exponent_of(rows, f, key):
+    """The exponent of `key` against N over the cases of fit f (its scenario and radius), with
+    its standard error from the residuals."""
+    same = [r for r in rows if r.get("scenario") == f["scenario"] and isinstance(r.get(key), float) and r[key] > 0
+            and isinstance(r.get("N"), float) and r.get("log_R_over_H0") == f.get("log_R_over_H0")]
+    if len(same) < 3:
+        return None
+    b, err = slope([math.log(r["N"]) for r in same], [math.log(r[key]) for r in same])
+    return f"{b:.3f} +/- {err:.3f}"
+
+
 def case_table(folder, rows):
     """One line per finished case: how it started, when it became steady, its headline numbers."""
     manifest = folder / "sweep.json"
@@ -116,14 +150,31 @@ def main(folder):
     row("h / d, Ng", spread(ng, "flow_height_d"), "about 36-37", cases(len(ng), "Ng cases"))
     n1 = [r for r in ng if r["N"] == 1.0]
     # The study gives I at N = 1 without naming the scenario it is read from: it is set beside
-    # each of ours.
+    # each of ours. It fits its Eq. 6 without Coriolis and its printed Eq. 16 (our `article`
+    # model) with it, so those fits are the like-with-like ones. Its u* has phi in Eq. 9 and
+    # not in the captions of its Figs. 9-10: I scales as 1/u*, so each I is also given with
+    # the captions' u* (times sqrt(phi*)). For the Bagnold fit that is exact; for the printed
+    # Coriolis form it neglects the change of its correction term, about 1% of I at the largest
+    # radius.
     study_i1 = "about 0.08 (scenario not stated)"
-    row("I at N = 1, Ng (Bagnold fit)", with_error(n1[0], "I_fit") if n1 else None, study_i1, "ng_N1")
+    at_n1 = {"Ng": n1[0] if n1 else None}
     for scenario in ("centrifugal", "centrifugal+coriolis"):
-        at_n1 = [r for r in rot if r["scenario"] == scenario and r["N"] == 1.0 and isinstance(r.get("log_R_over_H0"), float)]
-        largest = max(at_n1, key=lambda r: r["log_R_over_H0"]) if at_n1 else None
-        row(f"I at N = 1, {scenario}, largest radius", with_error(largest, "I_fit") if largest else None, study_i1,
-            largest["case"] if largest else "-")
+        rows_n1 = [r for r in rot if r["scenario"] == scenario and r["N"] == 1.0 and isinstance(r.get("log_R_over_H0"), float)]
+        at_n1[scenario] = max(rows_n1, key=lambda r: r["log_R_over_H0"]) if rows_n1 else None
+    fits_n1 = [("Ng", "Bagnold fit", "I_fit"), ("centrifugal", "Bagnold fit", "I_fit"),
+               ("centrifugal+coriolis", "local model fit", "fit_local_I"),
+               ("centrifugal+coriolis", "the study's printed form (article) fit", "fit_article_I")]
+    for scenario, fit, key in fits_n1:
+        r = at_n1[scenario]
+        where = "" if scenario == "Ng" else ", largest radius"
+        basis = r["case"] if r else "-"
+        row(f"I at N = 1, {scenario}{where}, {fit}, u* of Eq. 9 (with phi)", with_error(r, key) if r else None, study_i1, basis)
+        scaled = None
+        if r and isinstance(r.get(key), float) and isinstance(r.get("phi_star"), float):
+            root = math.sqrt(r["phi_star"])
+            err = r.get(key + "_error")
+            scaled = f"{r[key] * root:.4g}" + (f" +/- {err * root:.2g}" if isinstance(err, float) else "")
+        row(f"I at N = 1, {scenario}{where}, {fit}, u* of Figs. 9-10 (without phi)", scaled, study_i1, basis)
     row("mu_eff, Ng", spread(ng, "mu_eff"), f"tan 24 deg = {math.tan(math.radians(24)):.4f}", cases(len(ng), "Ng cases"))
     row("f_b / (m N g), Ng", spread(ng, "basal_force_ratio"), "1", cases(len(ng), "Ng cases"))
     for quantity, label, study in [("I_fit", "I ~ N^a", "1/6 = 0.167"), ("surface_velocity", "u(h) ~ N^b", "2/3 = 0.667")]:
@@ -131,6 +182,12 @@ def main(folder):
             if f.get("quantity") == quantity and f.get("largest_R"):
                 where = f["scenario"] + (f", log(R/H0) = {f['log_R_over_H0']:g}" if f.get("log_R_over_H0") is not None else "")
                 row(f"{label}, {where}", exponent_text(f), study, cases(f['n'], "values of N"))
+                if quantity == "I_fit":
+                    row(f"{label}, {where}, u* without phi (I sqrt(phi*))", exponent_without_phi(f, rows), study,
+                        cases(f['n'], "values of N"))
+                if quantity == "I_fit" and f["scenario"] == "centrifugal+coriolis":
+                    row(f"{label}, {where}, the study's printed form (article) fit", exponent_of(
+                        rows, f, "fit_article_I"), study, cases(f['n'], "values of N"))
         if not any(f.get("quantity") == quantity and f.get("largest_R") for f in expo.get("fits", [])):
             row(label, None, study, "needs 2 or more N in a scenario")
     small = [r for r in rot if isinstance(r.get("R_over_h"), float) and r["R_over_h"] < 30]
