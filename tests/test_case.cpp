@@ -100,6 +100,23 @@ TEST(CaseFile, MoreParticlesThanFitAndTopWallBelowSampleAreRefused) {
   expect_mentions(error_of("[domain]\ninsertion_fraction = 0.5\n"), {"domain.insertion_fraction", "(0, 0.35]"});
 }
 
+TEST(CaseFile, AClockThatContinuesNeedsAStartStateAndComesBeforeTheMeasurement) {
+  expect_mentions(error_of("", {"run.start_time=0.5"}), {"run.start_time", "0.5", "needs run.start_state"});
+  const std::string state = centridem::testing::test_path("clock-state.bin").string();
+  { std::ofstream(state) << "x"; }  // exists: the check of its contents comes when the run loads it
+  const std::vector<std::string> start{"run.start_state=" + state, "run.packing=" + state, "run.start_time=0.5"};
+  auto with = [&](std::vector<std::string> more) {
+    more.insert(more.begin(), start.begin(), start.end());
+    return more;
+  };
+  expect_mentions(error_of("", with({"run.steady=fixed", "run.steady_time=0.3"})),
+                  {"run.steady_time", "0.3", "before run.start_time = 0.5", "allowed >= 0.5"});
+  expect_mentions(error_of("", with({"run.steady=detect", "run.max_flow_time=0.4"})),
+                  {"run.max_flow_time", "0.4", "allowed > 0.5"});
+  EXPECT_NO_THROW(io::parse_case("", "ok.toml", with({"run.steady=fixed", "run.steady_time=0.5"})));
+  std::filesystem::remove(state);
+}
+
 TEST(CaseFile, SyntaxErrorGivesLineAndColumn) {
   expect_mentions(error_of("[material\n"), {"bad.toml:1:", "TOML syntax error"});
 }

@@ -275,6 +275,17 @@ TEST(SweepExpansion, ErrorsNameTheSweepFileAndTheCase) {
   EXPECT_NE(sweep_error(head + "[sweep.cross]\n\"field.n\" = [1]\n", file).find("did you mean field.N"), std::string::npos);
   EXPECT_NE(sweep_error(head + "[sweep.crosss]\n\"field.N\" = [1]\n", file).find("did you mean sweep.cross"), std::string::npos);
   EXPECT_NE(sweep_error(head + "[sweep.cross]\n\"field.N\" = []\n", file).find("empty list"), std::string::npos);
+  // A clock continued from a start: only with a start, and not past the measurement's start.
+  const std::string first = head + "[[sweep.case]]\nname = \"a\"\n\"run.steady\" = \"fixed\"\n";
+  EXPECT_NE(sweep_error(first + "\"run.start_time\" = 0.5\n", file).find("run.start_time: value 0.5 needs run.start_state"),
+            std::string::npos);
+  const std::string later = first + "[[sweep.case]]\nname = \"b\"\nstart_from = \"a\"\n\"run.steady\" = \"fixed\"\n";
+  EXPECT_NE(sweep_error(later + "\"run.start_time\" = 0.5\n\"run.steady_time\" = 0.4\n", file)
+                .find("run.steady_time: value 0.4 is before run.start_time = 0.5"),
+            std::string::npos);
+  EXPECT_NE(sweep_error(later + "\"run.start_time\" = -1\n\"run.steady_time\" = 0.4\n", file).find("run.start_time"),
+            std::string::npos);
+  EXPECT_NO_THROW(sweep::parse_sweep(later + "\"run.start_time\" = 0.5\n\"run.steady_time\" = 0.5\n", file));
   EXPECT_NE(sweep_error(head + "[[sweep.case]]\n\"field.N\" = 1\n[[sweep.case]]\n\"field.N\" = 1\n", file).find("same folder name"),
             std::string::npos);
   EXPECT_NE(sweep_error(head + "[[sweep.case]]\nname = \"a b\"\n", file).find("name:"), std::string::npos);
@@ -636,7 +647,10 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
     ASSERT_EQ(run_command(compare, dir / "compare.log"), 0) << read_text(dir / "compare.log");
     const std::string table = read_text(out / "comparison.md");
     EXPECT_NE(table.find("| phi*, Ng | 0.58 +/- 0 (sd of 2 cases) | 0.57 | 2 Ng cases |"), std::string::npos) << table;
-    EXPECT_NE(table.find("| I at N = 1, Ng (Bagnold fit) | not run yet |"), std::string::npos) << table;
+    EXPECT_NE(table.find("| I at N = 1, Ng, Bagnold fit, u* of Eq. 9 (with phi) | not run yet |"), std::string::npos) << table;
+    // phi* is the same in every case here, so the captions' u* leaves the exponent as it is.
+    EXPECT_NE(table.find("| I ~ N^a, centrifugal, log(R/H0) = 7, u* without phi (I sqrt(phi*)) | 0.250 +/- 0.000 |"),
+              std::string::npos) << table;
   }
   const auto report = read_text(sweep::write_report(out));
   EXPECT_NE(report.find("<html"), std::string::npos);
@@ -820,6 +834,52 @@ TEST(SweepRun, AChainedCaseStartsFromTheFinalStateOfTheOneBefore) {
   ASSERT_NE(n5, rows.end());
   EXPECT_NEAR(std::stod(n5->at("surface_velocity_drift")), drift, 1e-6 * std::abs(drift) + 1e-9);
   EXPECT_NEAR(std::stod(n5->at("surface_velocity_drift_error")), drift_error, 1e-6 * drift_error);
+  fs::remove_all(dir);
+}
+
+// The article's protocol as a sweep (examples/paper/sweep-protocol.toml, small): each N from
+// rest measured from a fixed time, then continued from its final state with the clock going on
+// (run.start_time) and measured again at once. The continuation says when it measured in flow
+// time from rest, and collect fits the two windows apart.
+TEST(SweepRun, AContinuedCaseKeepsItsClockAndEachWindowIsFittedApart) {
+  const fs::path dir = scratch("sweep-windows");
+  std::string text = std::string("[sweep]\nbase = \"") + (source_dir / "examples/quick.toml").string() + "\"\n" + tiny_set +
+                     "\"output.timeseries_interval\" = 1e-4\n"
+                     "[sweep.cross]\n\"field.scenario\" = \"Ng\"\n\"field.N\" = [20, 5]\n";
+  for (const char* n : {"20", "5"})
+    text += fmt::format("[[sweep.case]]\nname = \"ng_N{0}_later\"\n\"field.scenario\" = \"Ng\"\n\"field.N\" = {0}\n"
+                        "\"run.start_time\" = 0.006\n\"run.steady_time\" = 0.006\n\"run.start_velocity_scale\" = 1.0\n"
+                        "start_from = \"ng_N{0}\"\n", n);
+  write_text(dir / "sweep.toml", text);
+  const fs::path out = dir / "out";
+  const std::string cmd = std::string(CENTRIDEM_EXE) + " sweep " + (dir / "sweep.toml").string() + " --out " +
+                          out.string() + " --jobs 2 --threads 1 --no-plots";
+  ASSERT_EQ(run_command(cmd, dir / "run.log"), 0) << read_text(dir / "run.log");
+  const auto later = nlohmann::json::parse(read_text(out / "ng_N5_later/summary.json"));
+  const double dt = later["dt"].get<double>();
+  EXPECT_NEAR(later["steady_time"].get<double>(), 0.006, 0.6 * dt);
+  EXPECT_NEAR(later["flow_time"].get<double>(), 0.008, 0.6 * dt);  // 0.006 s before, 0.002 s measured
+  EXPECT_EQ(later["measurement_start_text"].get<std::string>().rfind("fixed at 0.006 s of flow", 0), 0u)
+      << later["measurement_start_text"];
+  {
+    std::istringstream in(read_text(out / "ng_N5_later/timeseries.csv"));
+    std::string head, row;
+    while (std::getline(in, head) && head.rfind('#', 0) == 0) {
+    }
+    std::getline(in, row);
+    EXPECT_NEAR(std::stod(sweep::split_csv_line(row).at(0)), 0.006, 0.6 * dt) << "the clock restarted";
+  }
+  const auto expo = nlohmann::json::parse(read_text(out / "exponents.json"));
+  std::vector<double> windows;
+  for (const auto& f : expo["fits"])
+    if (f["quantity"] == "I_fit" && f["scenario"] == "Ng") {
+      EXPECT_EQ(f["n"], 2);
+      windows.push_back(f["measured_from_fixed_time"].get<double>());
+    }
+  ASSERT_EQ(windows.size(), 2u);
+  std::sort(windows.begin(), windows.end());
+  EXPECT_DOUBLE_EQ(windows[0], 0.004);  // each window by the time its cases asked for
+  EXPECT_DOUBLE_EQ(windows[1], 0.006);
   fs::remove_all(dir);
 }
 

@@ -55,14 +55,21 @@ def slope(x, y):
     return b, math.sqrt(res / (n - 2) / sxx) if n > 2 else float("nan")
 
 
+def same_fit_group(r, f):
+    """Whether case r is one of the cases behind exponent fit f: its scenario, radius and
+    measurement window (once steady, or from one fixed time)."""
+    fixed = r.get("steady_time") if r.get("measurement_start") == "fixed" else None
+    return (r.get("scenario") == f["scenario"] and isinstance(r.get("N"), float)
+            and (f["scenario"] == "Ng" or r.get("log_R_over_H0") == f.get("log_R_over_H0"))
+            and fixed == f.get("measured_from_fixed_time"))
+
+
 def exponent_without_phi(f, rows):
     """The exponent of I(N) with the captions' u* (I sqrt(phi*)): a + b/2, b the exponent of phi*
     over the same cases, the two errors added in quadrature."""
-    same = [r for r in rows if r.get("scenario") == f["scenario"] and isinstance(r.get("phi_star"), float)
-            and isinstance(r.get("N"), float)
-            and (f.get("log_R_over_H0") is None or r.get("log_R_over_H0") == f["log_R_over_H0"])]
+    same = [r for r in rows if same_fit_group(r, f) and isinstance(r.get("phi_star"), float)]
     if len(same) < 3:
-        return None
+        return "needs 3 or more values of N"
     b, b_err = slope([math.log(r["N"]) for r in same], [math.log(r["phi_star"]) for r in same])
     err = f.get("error") if f.get("error") is not None else f.get("error_from_points")
     return f"{f['exponent'] + b / 2:.3f} +/- {math.hypot(err or 0.0, b_err / 2):.3f}"
@@ -71,10 +78,9 @@ def exponent_without_phi(f, rows):
 def exponent_of(rows, f, key):
     """The exponent of `key` against N over the cases of fit f (its scenario and radius), with
     its standard error from the residuals."""
-    same = [r for r in rows if r.get("scenario") == f["scenario"] and isinstance(r.get(key), float) and r[key] > 0
-            and isinstance(r.get("N"), float) and r.get("log_R_over_H0") == f.get("log_R_over_H0")]
+    same = [r for r in rows if same_fit_group(r, f) and isinstance(r.get(key), float) and r[key] > 0]
     if len(same) < 3:
-        return None
+        return "needs 3 or more values of N"
     b, err = slope([math.log(r["N"]) for r in same], [math.log(r[key]) for r in same])
     return f"{b:.3f} +/- {err:.3f}"
 
@@ -181,6 +187,8 @@ def main(folder):
         for f in expo.get("fits", []):
             if f.get("quantity") == quantity and f.get("largest_R"):
                 where = f["scenario"] + (f", log(R/H0) = {f['log_R_over_H0']:g}" if f.get("log_R_over_H0") is not None else "")
+                if f.get("measured_from_fixed_time") is not None:
+                    where += f", measured from {f['measured_from_fixed_time']:g} s of flow (fixed)"
                 row(f"{label}, {where}", exponent_text(f), study, cases(f['n'], "values of N"))
                 if quantity == "I_fit":
                     row(f"{label}, {where}, u* without phi (I sqrt(phi*))", exponent_without_phi(f, rows), study,

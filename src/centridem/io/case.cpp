@@ -176,6 +176,10 @@ const std::vector<Key>& schema() {
     k.push_back(real("run.start_velocity_scale", "-", 1, positive,
                      "factor on the start state's velocities and spins; sqrt(N_new/N_old) for Bagnold scaling",
                      [](Case& c, double v) { c.run.start_velocity_scale = v; }));
+    k.push_back(real("run.start_time", "s", 0, non_negative,
+                     "with run.start_state: the flow time that state was saved at, so that the clock (run.steady_time, "
+                     "run.max_flow_time, the time series) continues from it; 0 = start the clock again",
+                     [](Case& c, double v) { c.run.start_time = v; }));
     k.push_back(real("run.max_overlap", "d", 0.1, {0, 1, true, false},
                      "a contact overlapping more than this stops the run as a numerical blow-up",
                      [](Case& c, double v) { c.run.max_overlap = v; }));
@@ -352,12 +356,27 @@ void check_consistency(const Case& c, const std::string& source) {
       fail(source, key, fmt::format("file \"{}\" does not exist", path));
   if (!c.run.start_state.empty() && c.run.packing.empty())
     fail(source, "run.start_state", "needs run.packing too: H0 is measured on the settled packing");
+  if (c.run.start_time > 0 && c.run.start_state.empty())
+    fail(source, "run.start_time", fmt::format("value {:g} needs run.start_state: a flow from rest starts at 0", c.run.start_time));
+  check_start_clock(c, source);
   if (c.domain.length_z_d < 2.5 || c.domain.length_x_d < 2.5)
     fail(source, c.domain.length_z_d < 2.5 ? "domain.length_z_d" : "domain.length_x_d",
          "a periodic length below 2.5 d lets a particle touch its own image; allowed >= 2.5");
 }
 
 }  // namespace
+
+void check_start_clock(const Case& c, const std::string& source) {
+  if (c.run.start_time <= 0) return;
+  if (c.run.steady == "fixed" && c.run.steady_time < c.run.start_time)
+    fail(source, "run.steady_time",
+         fmt::format("value {:g} is before run.start_time = {:g}: the start state has already flowed that long; "
+                     "allowed >= {:g}", c.run.steady_time, c.run.start_time, c.run.start_time));
+  if (c.run.steady == "detect" && c.run.max_flow_time <= c.run.start_time)
+    fail(source, "run.max_flow_time",
+         fmt::format("value {:g} is not after run.start_time = {:g}: the clock continues from the start state; "
+                     "allowed > {:g}", c.run.max_flow_time, c.run.start_time, c.run.start_time));
+}
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
@@ -472,6 +491,7 @@ std::string case_to_toml(const Case& c) {
   put("run.max_flow_time", r.max_flow_time); put("run.measure_time", r.measure_time);
   put("run.measure_snapshots", r.measure_snapshots); put("run.threads", r.threads); put("run.packing", r.packing);
   put("run.start_state", r.start_state); put("run.start_velocity_scale", r.start_velocity_scale);
+  put("run.start_time", r.start_time);
   put("run.max_overlap", r.max_overlap);
   const auto& o = c.output;
   put("output.slab_width_d", o.slab_width_d); put("output.timeseries_interval", o.timeseries_interval);

@@ -65,6 +65,7 @@ struct RunControl {
   std::string packing;         // a saved settled packing to load; "" = build one
   std::string start_state;     // a saved flowing state to start the flow from; "" = from rest
   double start_velocity_scale; // factor on the start state's velocities and spins
+  double start_time;           // s: flow time of the start state, where the clock resumes (0 = restart it)
   double max_overlap;          // overlap (in d) that stops the run as a blow-up
 };
 
@@ -101,6 +102,13 @@ std::string case_keys_markdown();
 Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 Case parse_case(const std::string& toml_text, const std::string& source_name,
                 const std::vector<std::string>& overrides = {});
+
+// The rules of a clock that continues from a start state (run.start_time > 0): a fixed
+// measurement start not before it, a flow budget beyond it. load_case applies them, and
+// refuses run.start_time without run.start_state; a sweep, whose start_from gives the state
+// only when the case runs, checks the case with run.start_time = 0 and then calls this.
+// Throws CaseError naming `source` and the key.
+void check_start_clock(const Case&, const std::string& source);
 
 // The case as run, as TOML text (written beside every run's results).
 std::string case_to_toml(const Case&);

@@ -379,7 +379,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
       r.started_from_state = true;
     }
     scenario::apply_flow_field(s, c, r.H0);
-    s.time = 0;
+    s.time = c.run.start_time;  // 0 unless a start state's flow goes on
     engine.refresh();
     flow.h = r.H0;
   }

@@ -95,12 +95,17 @@ json power_law_json(const PowerLaw& p) {
           {"n", p.n}};
 }
 
-// Exponents of I_fit, u(h) and u(h)/(I u*) against N: per scenario and radius, the
-// headline at each scenario's largest radius (the study's Fig. 8 and 9).
+// Exponents of I_fit, u(h) and u(h)/(I u*) against N: per scenario, radius and measurement
+// window (cases measured from a fixed time are fitted apart from those measured once steady,
+// and apart from each other by that time), the headline at each scenario's largest radius
+// (the study's Fig. 8 and 9).
+std::optional<io::Case> recorded_case(const json& s);
+
 json exponents(const std::vector<Row>& rows, std::string& text) {
   struct Group {
     std::string scenario;
     std::optional<double> log_R;
+    std::optional<double> fixed_from;  // s of flow: measured from this fixed time; none: once steady
     std::vector<double> N, I, I_err, u, u_err, u_norm;
   };
   std::vector<Group> groups;
@@ -110,8 +115,13 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
     const std::string scen = s.value("scenario", "");
     std::optional<double> log_R;
     if (scen != "Ng" && s.contains("log_R_over_H0") && s["log_R_over_H0"].is_number()) log_R = s["log_R_over_H0"].get<double>();
-    auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& x) { return x.scenario == scen && x.log_R == log_R; });
-    if (g == groups.end()) g = groups.insert(groups.end(), Group{scen, log_R, {}, {}, {}, {}, {}, {}});
+    std::optional<double> fixed_from;  // as the case asked for it: the start itself falls on a sample
+    if (s.value("measurement_start", "") == "fixed")
+      if (const auto c = recorded_case(s)) fixed_from = c->run.steady_time;
+    auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& x) {
+      return x.scenario == scen && x.log_R == log_R && x.fixed_from == fixed_from;
+    });
+    if (g == groups.end()) g = groups.insert(groups.end(), Group{scen, log_R, fixed_from, {}, {}, {}, {}, {}, {}});
     const double I = number_or_nan(s, "I_fit"), u = number_or_nan(s, "surface_velocity"), us = number_or_nan(s, "u_star");
     g->N.push_back(number_or_nan(s, "N"));
     g->I.push_back(I);
@@ -121,7 +131,9 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
     g->u_norm.push_back(u / (I * us));
   }
   std::sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) {
-    return a.scenario != b.scenario ? a.scenario < b.scenario : a.log_R.value_or(-1) < b.log_R.value_or(-1);
+    if (a.scenario != b.scenario) return a.scenario < b.scenario;
+    if (a.fixed_from != b.fixed_from) return a.fixed_from.value_or(-1) < b.fixed_from.value_or(-1);
+    return a.log_R.value_or(-1) < b.log_R.value_or(-1);
   });
   std::map<std::string, double> largest;
   for (const Group& g : groups) {
@@ -147,10 +159,12 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
       f["scenario"] = g.scenario;
       f["log_R_over_H0"] = g.log_R ? json(*g.log_R) : json(nullptr);
       f["largest_R"] = headline;
+      f["measured_from_fixed_time"] = g.fixed_from ? json(*g.fixed_from) : json(nullptr);
       f["study"] = study;
       fits.push_back(f);
-      text += fmt::format("  {:<22} {:<18} {}{}\n", g.scenario, g.log_R ? fmt::format("log(R/H0) = {:g}", *g.log_R) : "",
-                          format_fit(*p), headline ? "" : "  (not the largest R)");
+      text += fmt::format("  {:<22} {:<18} {}{}{}\n", g.scenario, g.log_R ? fmt::format("log(R/H0) = {:g}", *g.log_R) : "",
+                          format_fit(*p), g.fixed_from ? fmt::format("  (measured from {:g} s of flow, fixed)", *g.fixed_from) : "",
+                          headline ? "" : "  (not the largest R)");
     }
     if (!any) text += "  (no scenario has cases at 2 or more values of N)\n";
   }
@@ -198,7 +212,7 @@ std::optional<io::Case> recorded_case(const json& s) {
   if (!s.contains("case_toml") || !s["case_toml"].is_string()) return std::nullopt;
   try {
     return io::parse_case(s["case_toml"].get<std::string>(), "summary.json case_toml",
-                          {"run.packing=''", "run.start_state=''"});
+                          {"run.packing=''", "run.start_state=''", "run.start_time=0"});
   } catch (const io::CaseError&) {
     return std::nullopt;
   }

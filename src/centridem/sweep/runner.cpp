@@ -52,7 +52,7 @@ std::optional<std::string> comparable_case(const std::string& toml_text) {
   try {
     toml::table t = toml::parse(toml_text);
     if (auto* run = t["run"].as_table()) {
-      for (const char* key : {"threads", "packing", "start_state", "start_velocity_scale"}) run->erase(key);
+      for (const char* key : {"threads", "packing", "start_state", "start_velocity_scale", "start_time"}) run->erase(key);
     }
     std::ostringstream os;
     os << t;
