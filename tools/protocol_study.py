@@ -1,0 +1,179 @@
+"""The article's protocol beside the steady cases: I(N) and u(h)(N) measured from rest over fixed
+windows of flow, against the same quantities once steady, with their exponents.
+
+Usage: /usr/bin/python3 tools/protocol_study.py PROTOCOL_DIR STEADY_DIR
+  PROTOCOL_DIR  the sweep of examples/paper/sweep-protocol.toml (docs/results/paper-protocol)
+  STEADY_DIR    the study's matrix at steady state (docs/results/paper)
+Writes PROTOCOL_DIR/protocol.md (also printed) and PROTOCOL_DIR/figures/protocol_inertial_number.png.
+Exponents come from each sweep's exponents.json (written by centridem collect: one fit per
+scenario, radius and measurement window); the article-form exponents with Coriolis from the
+same least squares over the cases' fit_article_I (compare_study.py). Error bars: a case's own
+block-average standard error; an exponent's standard error of the slope from the scatter.
+"""
+import datetime
+import json
+import platform
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from compare_study import exponent_of, exponent_text, with_error  # noqa: E402
+from sweep_results import read_results  # noqa: E402
+
+N_VALUES = [1, 2, 5, 10, 20, 50]
+LARGEST_LOG_R = 7.0
+# The article's statements (its section on the inertial number and its conclusions): I about 0.08
+# at N = 1, growing as N^(1/6); u(h) as N^(2/3).
+STUDY_I_AT_1, STUDY_I_EXPONENT, STUDY_U_EXPONENT = 0.08, 1 / 6, 2 / 3
+FIELDS = [("Ng", "uniform N g", "I_fit", "Bagnold fit"),
+          ("centrifugal+coriolis", f"centrifugal + Coriolis, log(R/H0) = {LARGEST_LOG_R:g}", "fit_article_I",
+           "fit of the article's printed form")]
+
+
+def window_of(r):
+    """(start, end) of the measurement in s of flow from rest, or None for a steady case."""
+    if r.get("measurement_start") != "fixed":
+        return None
+    return (round(r["steady_time"], 3), round(r["flow_time"], 3))
+
+
+def in_field(r, scenario):
+    return r.get("scenario") == scenario and (scenario == "Ng" or r.get("log_R_over_H0") == LARGEST_LOG_R)
+
+
+def series(rows, scenario):
+    """{label: {N: row}} for the steady cases and for each measurement window."""
+    out = {}
+    for r in rows:
+        if not in_field(r, scenario) or not isinstance(r.get("N"), float):
+            continue
+        w = window_of(r)
+        label = "steady (detected)" if w is None else f"from rest, [{w[0]:g}, {w[1]:g}] s"
+        out.setdefault(label, {})[r["N"]] = r
+    return out
+
+
+def exponent_fits(expo, scenario, quantity):
+    """{window start or None: fit} of one quantity at the field's largest radius."""
+    out = {}
+    for f in expo.get("fits", []):
+        if f.get("quantity") == quantity and f.get("scenario") == scenario and (
+                scenario == "Ng" or f.get("log_R_over_H0") == LARGEST_LOG_R):
+            out[f.get("measured_from_fixed_time")] = f
+    return out
+
+
+def label_start(label):
+    return None if label.startswith("steady") else float(label.split("[")[1].split(",")[0])
+
+
+def tables(steady_rows, protocol_rows, steady_expo, protocol_expo):
+    lines = []
+    for scenario, title, i_key, i_fit in FIELDS:
+        data = series(steady_rows, scenario)
+        data.update(series(protocol_rows, scenario))
+        labels = sorted(data, key=lambda s: (label_start(s) is None, label_start(s) or 0))
+        lines += [f"### {title}", "", f"I: {i_fit}; u(h): mean down-slope velocity of the top slab band [h - d, h]; "
+                  "drift: the top layer's velocity's relative change over the window.", ""]
+        lines.append("| N | " + " | ".join(f"I, {s}" for s in labels) + " | " +
+                     " | ".join(f"u(h) (m/s), {s}" for s in labels) + " | " +
+                     " | ".join(f"drift (%), {s}" for s in labels) + " |")
+        lines.append("|---" * (1 + 3 * len(labels)) + "|")
+        for n in N_VALUES:
+            cells = [f"{n:g}"]
+            for key in (i_key, "surface_velocity"):
+                for s in labels:
+                    r = data[s].get(float(n))
+                    cells.append((with_error(r, key) or "-") if r else "not run yet")
+            for s in labels:
+                r = data[s].get(float(n))
+                d, e = (r.get("surface_velocity_drift"), r.get("surface_velocity_drift_error")) if r else (None, None)
+                cells.append(f"{100 * d:+.1f} +/- {100 * e:.1f}" if isinstance(d, float) and isinstance(e, float) else "-")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines += ["", f"Exponents over N ({title}; the article: I ~ N^{STUDY_I_EXPONENT:.3f}, "
+                  f"u(h) ~ N^{STUDY_U_EXPONENT:.3f}):", "",
+                  "| measured | I ~ N^a | u(h) ~ N^b | from |", "|---|---|---|---|"]
+        for s in labels:
+            start = label_start(s)
+            expo = steady_expo if start is None else protocol_expo
+            rows = steady_rows if start is None else protocol_rows
+            i_fit = exponent_fits(expo, scenario, "I_fit").get(start)
+            u_fit = exponent_fits(expo, scenario, "surface_velocity").get(start)
+            if i_key == "I_fit":
+                a = exponent_text(i_fit) if i_fit else "needs 2 or more N"
+            else:
+                a = exponent_of(rows, i_fit, i_key) if i_fit else "needs 3 or more N"
+            b = exponent_text(u_fit) if u_fit else "needs 2 or more N"
+            lines.append(f"| {s} | {a} | {b} | {len(data[s])} values of N |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def stamp(rows):
+    commits = sorted({r.get("git_commit") for r in rows if isinstance(r.get("git_commit"), str) and r.get("git_commit")})
+    host = platform.node() or "host"
+    return (f"{datetime.date.today().isoformat()}, cases run by commit(s) {', '.join(c[:12] for c in commits) or '-'}, "
+            f"plotted on {host} ({platform.machine()})")
+
+
+def figure(steady_rows, protocol_rows, path):
+    fig, axes = plt.subplots(1, len(FIELDS), figsize=(11, 4.3), sharey=True)
+    markers = {"steady (detected)": ("o", "k")}
+    palette = ["tab:red", "tab:blue", "tab:green", "tab:purple"]
+    for ax, (scenario, title, i_key, i_fit) in zip(axes, FIELDS):
+        data = series(steady_rows, scenario)
+        data.update(series(protocol_rows, scenario))
+        labels = sorted(data, key=lambda s: (label_start(s) is None, label_start(s) or 0))
+        for k, s in enumerate(labels):
+            pts = sorted((n, r[i_key], r.get(i_key + "_error") or 0.0) for n, r in data[s].items()
+                         if isinstance(r.get(i_key), float))
+            if not pts:
+                continue
+            marker, colour = markers.get(s, ("s", palette[k % len(palette)]))
+            ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts], marker=marker, color=colour,
+                        linestyle="-", capsize=3, label=s)
+        ns = [1, 50]
+        ax.plot(ns, [STUDY_I_AT_1 * n ** STUDY_I_EXPONENT for n in ns], "k--", lw=1,
+                label=f"the article: {STUDY_I_AT_1:g} N^(1/6) (its text)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks(N_VALUES)
+        ax.set_xticklabels([f"{n:g}" for n in N_VALUES])
+        ax.minorticks_off()
+        ax.set_xlabel("N")
+        ax.set_title(f"{title}\nI from the {i_fit}", fontsize=9)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("inertial number I")
+    fig.suptitle("The article's protocol (from rest, fixed windows) against the steady flows", fontsize=10)
+    fig.text(0.99, 0.005, stamp(protocol_rows), ha="right", va="bottom", fontsize=6, color="grey")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(protocol_dir, steady_dir):
+    protocol_dir, steady_dir = Path(protocol_dir), Path(steady_dir)
+    steady_rows, protocol_rows = read_results(steady_dir), read_results(protocol_dir)
+
+    def exponents(folder):
+        f = folder / "exponents.json"
+        return json.loads(f.read_text()) if f.exists() else {}
+
+    text = ("<!-- written by tools/protocol_study.py from both sweeps' results.csv and exponents.json; "
+            "do not edit -->\n" + tables(steady_rows, protocol_rows, exponents(steady_dir), exponents(protocol_dir)))
+    (protocol_dir / "protocol.md").write_text(text)
+    figure(steady_rows, protocol_rows, protocol_dir / "figures" / "protocol_inertial_number.png")
+    print(text, end="")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    sys.exit(main(sys.argv[1], sys.argv[2]))
