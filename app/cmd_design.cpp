@@ -67,7 +67,9 @@ Action add_design_command(CLI::App& cli) {
                     ->type_name("FILE");
   auto* sense = cmd->add_option("--sense", o->sense, "+1 or compressive (default), -1 or dilating")
                      ->type_name("SENSE");
-  auto* results = cmd->add_option("--results", o->results, "a sweep's results.csv: I from the fit I(N) = a N^b")
+  auto* results = cmd->add_option("--results", o->results,
+                                  "a sweep's results.csv: I from its per-radius fits I(N) = a N^b, and the Coriolis "
+                                  "model that fits its profiles best")
                        ->type_name("FILE");
   auto* scenario = cmd->add_option("--scenario", o->scenario, "with --results: only the rows of this scenario")
                         ->type_name("NAME");

@@ -1,14 +1,17 @@
 // `centridem design` (study/design.hpp): every figure against a hand computation for one
 // typical beam centrifuge, the N <-> omega equivalence, the prototype scaling, each warning
-// just below and just above its threshold, the I(N) power-law fit from a results.csv, and
+// just below and just above its threshold, the per-radius I(N) power-law fits from a
+// results.csv, their interpolation in R/h, the Coriolis model the sweep's profiles choose, and
 // bad inputs refused with a message naming the flag or key.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -224,6 +227,21 @@ TEST(DesignBeam, PrototypeScaling) {
   expect_rel(std::sqrt(standard_gravity * 1.85 * 0.6 * std::cos(24 * deg)), r.u_star, 1e-12);
 }
 
+// Without --results the design's Coriolis figure is the constant-I local closed form, and the
+// report says so.
+TEST(DesignBeam, CoriolisModelWithoutResults) {
+  const DesignReport r = beam();
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::local);
+  EXPECT_FALSE(r.coriolis_model_fits);
+  expect_rel(r.coriolis_model_I, 0.1, 1e-15);
+  expect_rel(*r.surface_velocity_coriolis_model, 8.52773824);
+  const auto j = design_json(r);
+  EXPECT_EQ(j["coriolis_model"], "local");
+  EXPECT_EQ(j["coriolis_model_source"], "default: local (no --results)");
+  EXPECT_TRUE(j["coriolis_model_mean_r2_article"].is_null());
+  EXPECT_NE(design_table(r).find("(no --results: the constant-I closed form)"), std::string::npos);
+}
+
 TEST(DesignBeam, WarningsOfTheExample) {
   const DesignReport r = beam();
   ASSERT_EQ(r.warnings.size(), 2u);
@@ -242,7 +260,9 @@ TEST(DesignBeam, JsonHasEveryDocumentedKeyAndNoNaN) {
         "delta_u_coriolis_ode", "froude", "omega", "N", "R_over_h", "coriolis_sense", "deviation_angle_deg",
         "acf_change_depth", "acf_change_length", "curvature_ok", "prototype_depth", "prototype_length",
         "prototype_diameter", "prototype_flow_duration", "warnings", "warning_codes", "inertial_number",
-        "inertial_number_source", "results_fit_a", "results_fit_b"})
+        "inertial_number_source", "results_fit_a", "results_fit_b", "results_fit_R_over_h", "coriolis_model",
+        "coriolis_model_source", "coriolis_model_mean_r2", "coriolis_model_inertial_number",
+        "surface_velocity_coriolis_model", "coriolis_model_fit_a"})
     EXPECT_TRUE(j.contains(key)) << key;
   for (const auto& [key, value] : j.items()) {
     EXPECT_FALSE(value.is_object()) << key << ": the object is flat";
@@ -492,9 +512,10 @@ TEST(DesignResults, PowerLawFitRecoversAandB) {
   EXPECT_THROW(fit_power_law({10}, {0.1}), std::invalid_argument);
 }
 
-TEST(DesignResults, FromResultsCsv) {
+TEST(DesignResults, FromResultsCsvWithoutRadius) {
   const fs::path dir = temp_dir("results");
-  // Comments, extra columns, a quoted error text with a comma, failed rows (empty, nan).
+  // Comments, extra columns, a quoted error text with a comma, failed rows (empty, nan); no
+  // R_over_h column, so no case has a radius and each scenario is one group.
   std::string csv = "# centridem 0.1.0 (commit test)\ncase,scenario,N,log_R_over_H0,I_fit,error\n";
   for (double n : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0})
     for (const char* sc : {"centrifugal+coriolis", "Ng"})
@@ -502,10 +523,13 @@ TEST(DesignResults, FromResultsCsv) {
   csv += "N3-failed,Ng,3,5,,\"blow-up, at t = 0.1 s\"\nN4-failed,Ng,4,5,nan,\n";
   write(dir / "results.csv", csv);
 
-  const PowerLawFit one = fit_results_csv(dir / "results.csv", "centrifugal+coriolis", "--results");
-  expect_rel(one.a, 0.05, 1e-12);
-  expect_rel(one.b, 1.0 / 6, 1e-12);
-  EXPECT_EQ(one.points, 6u);
+  const SweepFits one = fit_results_csv(dir / "results.csv", "centrifugal+coriolis", "--results");
+  ASSERT_EQ(one.I_fit.size(), 1u);
+  EXPECT_FALSE(one.I_fit[0].log_R_over_H0);
+  expect_rel(one.I_fit[0].fit.a, 0.05, 1e-12);
+  expect_rel(one.I_fit[0].fit.b, 1.0 / 6, 1e-12);
+  EXPECT_EQ(one.I_fit[0].fit.points, 6u);
+  EXPECT_TRUE(one.coriolis_models.empty());  // no fit_<model>_I columns
 
   auto run = [&](const char* scenario, double N) {
     return beam_with([&](DesignSpec& s) {
@@ -517,16 +541,278 @@ TEST(DesignResults, FromResultsCsv) {
   const DesignReport r = run("centrifugal+coriolis", 50);
   EXPECT_EQ(r.in.inertial_number_source, "results.csv fit");
   expect_rel(r.in.inertial_number, 0.05 * std::pow(50.0, 1.0 / 6), 1e-12);
-  EXPECT_FALSE(r.has_warning("extrapolated-I"));  // N = 50 is the sweep's largest
+  EXPECT_FALSE(r.has_warning("results-extrapolated"));  // N = 50 is the sweep's largest
   EXPECT_FALSE(r.has_warning("mixed-scenarios"));
-  EXPECT_TRUE(run("centrifugal+coriolis", 50 * (1 + 1e-9)).has_warning("extrapolated-I"));
-  EXPECT_TRUE(run("centrifugal+coriolis", 0.999).has_warning("extrapolated-I"));
+  // No Coriolis fits: the local closed form at I, as without --results.
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::local);
+  EXPECT_FALSE(r.coriolis_model_fits);
+  EXPECT_DOUBLE_EQ(*r.surface_velocity_coriolis_model, r.surface_velocity_coriolis);
+  EXPECT_TRUE(run("centrifugal+coriolis", 50 * (1 + 1e-9)).has_warning("results-extrapolated"));
+  EXPECT_TRUE(run("centrifugal+coriolis", 0.999).has_warning("results-extrapolated"));
+  // Without --scenario, the rows with Coriolis: a centrifuge always rotates.
+  const DesignReport chosen = run(nullptr, 10);
+  EXPECT_FALSE(chosen.has_warning("mixed-scenarios"));
+  EXPECT_TRUE(chosen.in.results_scenario_is_default);
+  EXPECT_EQ(chosen.in.results_scenario, "centrifugal+coriolis");
+  EXPECT_EQ(chosen.in.inertial_number_fit->groups[0].fit.points, 6u);
+  expect_rel(chosen.in.inertial_number, 0.05 * std::pow(10.0, 1.0 / 6), 1e-12);
+  EXPECT_NE(design_table(chosen).find("scenario with Coriolis, the centrifuge's field"), std::string::npos);
+  // A sweep without Coriolis rows has no such default: every row, and a warning.
+  std::string no_coriolis = csv;
+  for (std::size_t at; (at = no_coriolis.find("centrifugal+coriolis")) != std::string::npos;)
+    no_coriolis.replace(at, std::string("centrifugal+coriolis").size(), "centrifugal");
+  write(dir / "results.csv", no_coriolis);
   const DesignReport mixed = run(nullptr, 10);
   EXPECT_TRUE(mixed.has_warning("mixed-scenarios"));
-  EXPECT_EQ(mixed.in.fit->points, 12u);
+  EXPECT_FALSE(mixed.in.results_scenario_is_default);
+  EXPECT_EQ(mixed.in.inertial_number_fit->groups[0].fit.points, 12u);
+  write(dir / "results.csv", csv);
   const auto j = design_json(r);
-  expect_rel(j["results_fit_b"].get<double>(), 1.0 / 6, 1e-12);
-  EXPECT_EQ(j["results_fit_points"], 6);
+  expect_rel(j["results_fit_b"][0].get<double>(), 1.0 / 6, 1e-12);
+  EXPECT_EQ(j["results_fit_points"][0], 6);
+  EXPECT_TRUE(j["results_fit_R_over_h"][0].is_null());
+  EXPECT_EQ(j["coriolis_model"], "local");
+  EXPECT_TRUE(j["coriolis_model_mean_r2"].is_null());
+}
+
+// ---- per-radius fits, the interpolation in R/h and the Coriolis model the sweep chose -----
+
+namespace {
+
+// Two radius groups whose I follow known power laws exactly: I_fit = a_R N^b_R, and each
+// model's fit_<model>_I its own power law. Within a group R_over_h alternates between
+// R_c e^(+0.02) and R_c e^(-0.02) (h varies with N), so that the group's mean ln(R_over_h)
+// is ln R_c exactly. The models' R^2 alternate by +/-0.01 about their means.
+struct Law {
+  double a, b;
+  double at(double N) const { return a * std::pow(N, b); }
+};
+struct SyntheticRadius {
+  double log_R_over_H0, R_c;
+  Law I_fit, local, article, column;
+};
+constexpr double synthetic_N[] = {1, 2, 5, 10, 20, 50};
+
+const SyntheticRadius synthetic_radii[] = {
+    {4, 50, {0.03, 0.08}, {0.03, 0.08}, {0.035, 0.09}, {0.029, 0.075}},
+    {5, 200, {0.05, 0.05}, {0.05, 0.05}, {0.055, 0.06}, {0.048, 0.045}},
+};
+
+// The models' mean R^2 as given; a failed row (no I) is added, which the fits skip.
+std::string synthetic_results(double r2_local, double r2_article, double r2_column, const std::string& scenario) {
+  std::string csv = "case,scenario,N,log_R_over_H0,R_over_h,I_fit,fit_local_I,fit_local_r2,fit_article_I,"
+                    "fit_article_r2,fit_column_I,fit_column_r2\n";
+  int row = 0;
+  for (const SyntheticRadius& g : synthetic_radii)
+    for (double N : synthetic_N) {
+      const double sign = row++ % 2 == 0 ? +1.0 : -1.0;
+      csv += fmt::format("c{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", row, scenario,
+                         N, g.log_R_over_H0, g.R_c * std::exp(0.02 * sign), g.I_fit.at(N), g.local.at(N),
+                         r2_local + 0.01 * sign, g.article.at(N), r2_article + 0.01 * sign, g.column.at(N),
+                         r2_column + 0.01 * sign);
+    }
+  csv += "failed," + scenario + ",10,4,,,,,,,,\n";
+  return csv;
+}
+
+// The beam of docs/design.md with I from a synthetic results.csv, at the given N and depth.
+DesignReport synthetic_beam(const fs::path& file, double N, double depth = 0.037) {
+  return beam_with([&](DesignSpec& s) {
+    s.results = flag(file, "--results");
+    s.N = flag(N, "--N");
+    s.depth = flag(depth, "--depth");
+  });
+}
+
+// ln I linear in ln(R/h) between the groups at R_c = 50 and 200, each at N from its law.
+double log_linear_I(const Law& at_50, const Law& at_200, double N, double R_over_h) {
+  const double t = (std::log(R_over_h) - std::log(50.0)) / (std::log(200.0) - std::log(50.0));
+  return std::exp((1 - t) * std::log(at_50.at(N)) + t * std::log(at_200.at(N)));
+}
+
+}  // namespace
+
+TEST(DesignResults, PerRadiusFitsRecoverEachRadiusPowerLaw) {
+  const fs::path dir = temp_dir("per-radius");
+  write(dir / "results.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis"));
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  ASSERT_EQ(s.I_fit.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const SyntheticRadius& g = synthetic_radii[i];
+    const RadiusFit& f = s.I_fit[i];  // sorted by R/h: 50, then 200
+    ASSERT_TRUE(f.log_R_over_H0);
+    EXPECT_DOUBLE_EQ(*f.log_R_over_H0, g.log_R_over_H0);
+    expect_rel(f.R_over_h, g.R_c, 1e-12);
+    expect_rel(f.fit.a, g.I_fit.a, 1e-9);
+    expect_rel(f.fit.b, g.I_fit.b, 1e-9);
+    expect_rel(f.fit.r2, 1.0, 1e-9);
+    EXPECT_EQ(f.fit.points, 6u);
+    EXPECT_DOUBLE_EQ(f.fit.N_min, 1);
+    EXPECT_DOUBLE_EQ(f.fit.N_max, 50);
+  }
+  // Each model's I per radius from its own column.
+  ASSERT_EQ(s.coriolis_models.size(), 3u);
+  const CoriolisModelFits& article = s.coriolis_models[1];
+  EXPECT_EQ(article.model, theory::CoriolisModel::article);
+  expect_rel(article.I[0].fit.a, 0.035, 1e-9);
+  expect_rel(article.I[0].fit.b, 0.09, 1e-9);
+  expect_rel(article.I[1].fit.a, 0.055, 1e-9);
+  expect_rel(article.I[1].fit.b, 0.06, 1e-9);
+  expect_rel(s.coriolis_models[2].I[1].fit.b, 0.045, 1e-9);
+}
+
+// A row without a radius (Ng) beside rows with one has no R/h to be placed at: left out, and said so.
+TEST(DesignResults, RowsWithoutRadiusLeftOut) {
+  const fs::path dir = temp_dir("without-radius");
+  write(dir / "results.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis") + "ng,Ng,10,7,,0.1,,,,,,\n");
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  EXPECT_EQ(s.rows_without_radius_left_out, 1u);
+  EXPECT_EQ(s.scenarios, std::vector<std::string>{"centrifugal+coriolis"});
+  ASSERT_EQ(s.I_fit.size(), 2u);
+  EXPECT_EQ(s.I_fit[0].fit.points, 6u);
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  EXPECT_TRUE(r.has_warning("results-without-radius"));
+  EXPECT_FALSE(r.has_warning("mixed-scenarios"));
+  // Alone, the Ng rows are one group without a radius.
+  const SweepFits ng = fit_results_csv(fs::path(CENTRIDEM_SOURCE_DIR) / "docs/results/paper/results.csv", "Ng", "--results");
+  ASSERT_EQ(ng.I_fit.size(), 1u);
+  EXPECT_FALSE(ng.I_fit[0].log_R_over_H0);
+  EXPECT_EQ(ng.I_fit[0].fit.points, 6u);
+  EXPECT_EQ(ng.rows_without_radius_left_out, 0u);
+  EXPECT_TRUE(ng.coriolis_models.empty());
+}
+
+TEST(DesignResults, InterpolationInRoverH) {
+  const fs::path dir = temp_dir("interpolation");
+  write(dir / "results.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis"));
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  const Law at_50{0.03, 0.08}, at_200{0.05, 0.05};
+
+  // Midway in ln(R/h), R/h = 100: the geometric mean of the two groups' I at N.
+  const InterpolatedI mid = interpolate_I(s.I_fit, 20, 100);
+  expect_rel(mid.I, std::sqrt(0.03 * std::pow(20.0, 0.08) * 0.05 * std::pow(20.0, 0.05)), 1e-9);
+  ASSERT_EQ(mid.groups.size(), 2u);
+  expect_rel(mid.weights[0], 0.5, 1e-12);
+  EXPECT_FALSE(mid.R_over_h_outside);
+  EXPECT_FALSE(mid.N_outside);
+  // At a group's own R/h, that group alone.
+  const InterpolatedI on = interpolate_I(s.I_fit, 7, s.I_fit[1].R_over_h);
+  ASSERT_EQ(on.groups.size(), 1u);
+  expect_rel(on.I, 0.05 * std::pow(7.0, 0.05), 1e-9);
+
+  // The beam, R/h = 4 / 0.037 = 108.1, at N = 20: inside both ranges, no warning.
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  expect_rel(r.in.inertial_number, log_linear_I(at_50, at_200, 20, 4 / 0.037), 1e-9);
+  EXPECT_FALSE(r.has_warning("results-extrapolated"));
+  EXPECT_FALSE(r.has_warning("mixed-scenarios"));
+  EXPECT_EQ(r.in.inertial_number_fit->groups.size(), 2u);
+  const auto j = design_json(r);
+  ASSERT_EQ(j["results_fit_a"].size(), 2u);
+  expect_rel(j["results_fit_a"][1].get<double>(), 0.05, 1e-9);
+  expect_rel(j["results_fit_R_over_h"][0].get<double>(), 50, 1e-12);
+  EXPECT_DOUBLE_EQ(j["results_fit_log_R_over_H0"][1].get<double>(), 5);
+  expect_rel(j["results_fit_weight"][1].get<double>(), std::log(4 / 0.037 / 50) / std::log(4.0), 1e-12);
+  expect_rel(j["results_fit_R_over_h_covered_max"].get<double>(), 200, 1e-12);
+
+  // R/h = 400 (h = 1 cm) beyond the largest radius: that radius' law, and the warning with the range.
+  const DesignReport far = synthetic_beam(dir / "results.csv", 20, 0.01);
+  expect_rel(far.in.inertial_number, 0.05 * std::pow(20.0, 0.05), 1e-9);
+  ASSERT_TRUE(far.has_warning("results-extrapolated"));
+  const auto warning = std::find_if(far.warnings.begin(), far.warnings.end(),
+                                    [](const DesignWarning& w) { return w.code == "results-extrapolated"; });
+  expect_mentions(warning->text, {"I_fit", "R/h = 400", "[50, 200]"});
+  // N = 100 beyond the sweep's N: the power laws extrapolated, and the warning with the N range.
+  const DesignReport fast = synthetic_beam(dir / "results.csv", 100);
+  expect_rel(fast.in.inertial_number, log_linear_I(at_50, at_200, 100, 4 / 0.037), 1e-9);
+  ASSERT_TRUE(fast.has_warning("results-extrapolated"));
+  EXPECT_NE(design_table(fast).find("[1, 50]"), std::string::npos);
+}
+
+TEST(DesignResults, CoriolisModelWithTheBestMeanR2) {
+  const fs::path dir = temp_dir("model-choice");
+  write(dir / "article.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis"));
+  write(dir / "local.csv", synthetic_results(0.99, 0.90, 0.98, "centrifugal+coriolis"));
+  const SweepFits article = fit_results_csv(dir / "article.csv", "", "--results");
+  ASSERT_EQ(article.coriolis_models.size(), 3u);
+  expect_rel(article.coriolis_models[0].mean_r2, 0.95, 1e-12);
+  expect_rel(article.coriolis_models[1].mean_r2, 0.97, 1e-12);
+  expect_rel(article.coriolis_models[2].mean_r2, 0.96, 1e-12);
+  EXPECT_EQ(article.coriolis_models[1].r2_rows, 12u);
+  EXPECT_EQ(best_coriolis_model(article.coriolis_models)->model, theory::CoriolisModel::article);
+  EXPECT_EQ(best_coriolis_model(fit_results_csv(dir / "local.csv", "", "--results").coriolis_models)->model,
+            theory::CoriolisModel::local);
+  // A model without finite R^2 is not a candidate; none at all: no choice.
+  std::vector<CoriolisModelFits> models = article.coriolis_models;
+  models[1].mean_r2 = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(best_coriolis_model(models)->model, theory::CoriolisModel::column);
+  EXPECT_EQ(best_coriolis_model({}), nullptr);
+
+  const DesignReport r = synthetic_beam(dir / "article.csv", 20);
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::article);
+  expect_rel(r.coriolis_model_I, log_linear_I({0.035, 0.09}, {0.055, 0.06}, 20, 4 / 0.037), 1e-9);
+  const auto j = design_json(r);
+  EXPECT_EQ(j["coriolis_model"], "article");
+  expect_rel(j["coriolis_model_mean_r2"].get<double>(), 0.97, 1e-12);
+  expect_rel(j["coriolis_model_mean_r2_local"].get<double>(), 0.95, 1e-12);
+  expect_rel(j["coriolis_model_fit_b"][0].get<double>(), 0.09, 1e-9);
+  const std::string t = design_table(r);
+  for (const char* part : {"model fitting the simulated profiles best", "article", "0.9700 over 12 rows",
+                           "opposite sign to the simulations'", "fit_article_I = a N^b at R/h = 50"})
+    EXPECT_NE(t.find(part), std::string::npos) << part << " missing from\n" << t;
+
+  const DesignReport l = synthetic_beam(dir / "local.csv", 20);
+  EXPECT_EQ(l.coriolis_model, theory::CoriolisModel::local);
+  expect_rel(l.coriolis_model_I, log_linear_I({0.03, 0.08}, {0.05, 0.05}, 20, 4 / 0.037), 1e-9);
+  EXPECT_EQ(design_table(l).find("opposite sign"), std::string::npos);
+}
+
+// PHYSICS.md section 6 at y* = 1: u(h) = (2/3)(I h/d) u* (1 -/+ (1/3) I phi u_co/u*), - for
+// the article's printed form, + for the local closed form, u* = sqrt(N g h phi cos zeta),
+// u_co = omega h^2 / d. The design's u(h) is the article's at its own I, the local line is
+// the local form at I_fit's I.
+TEST(DesignResults, CoriolisSurfaceVelocityFromTheChosenModel) {
+  const fs::path dir = temp_dir("model-velocity");
+  write(dir / "results.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis"));
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  const double N = 20, R = 4, h = 0.037, d = 1e-3, phi = 0.6, zeta = 24 * deg;
+  const double u_star = std::sqrt(N * standard_gravity * h * phi * std::cos(zeta));
+  const double omega = std::sqrt(N * standard_gravity / R);
+  const double u_co = omega * h * h / d;
+  const double I_article = log_linear_I({0.035, 0.09}, {0.055, 0.06}, N, R / h);
+  const double I_local = log_linear_I({0.03, 0.08}, {0.05, 0.05}, N, R / h);
+  ASSERT_TRUE(r.surface_velocity_coriolis_model);
+  expect_rel(*r.surface_velocity_coriolis_model,
+             (2.0 / 3) * (I_article * h / d) * u_star * (1 - I_article * phi * u_co / u_star / 3), 1e-9);
+  expect_rel(r.surface_velocity_coriolis, (2.0 / 3) * (I_local * h / d) * u_star * (1 + I_local * phi * u_co / u_star / 3),
+             1e-9);
+  expect_rel(design_json(r)["surface_velocity_coriolis_model"].get<double>(), *r.surface_velocity_coriolis_model, 1e-15);
+}
+
+// The committed study: 30 Coriolis cases, 5 radii x 6 N; the article's printed form fits them best.
+TEST(DesignResults, CommittedPaperResults) {
+  const fs::path file = fs::path(CENTRIDEM_SOURCE_DIR) / "docs/results/paper/results.csv";
+  const SweepFits s = fit_results_csv(file, "centrifugal+coriolis", "--results");
+  ASSERT_EQ(s.I_fit.size(), 5u);
+  for (const RadiusFit& g : s.I_fit) EXPECT_EQ(g.fit.points, 6u) << "log_R_over_H0 " << *g.log_R_over_H0;
+  const CoriolisModelFits* best = best_coriolis_model(s.coriolis_models);
+  ASSERT_NE(best, nullptr);
+  EXPECT_EQ(best->model, theory::CoriolisModel::article);
+  EXPECT_EQ(best->r2_rows, 30u);
+  for (const RadiusFit& g : best->I) EXPECT_EQ(g.fit.points, 6u);
+  for (const CoriolisModelFits& m : s.coriolis_models)
+    if (m.model != best->model) {
+      EXPECT_LT(m.mean_r2, best->mean_r2) << theory::to_string(m.model);
+    }
+  // The beam of docs/design.md (R/h = 108) lies between the radii log_R_over_H0 = 4 and 5.
+  const DesignReport r = beam_with([&](DesignSpec& spec) {
+    spec.results = flag(file, "--results");
+    spec.scenario = flag(std::string("centrifugal+coriolis"), "--scenario");
+  });
+  ASSERT_EQ(r.in.inertial_number_fit->groups.size(), 2u);
+  EXPECT_DOUBLE_EQ(*r.in.inertial_number_fit->groups[0].log_R_over_H0, 4);
+  EXPECT_DOUBLE_EQ(*r.in.inertial_number_fit->groups[1].log_R_over_H0, 5);
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::article);
+  EXPECT_FALSE(r.has_warning("results-extrapolated"));
 }
 
 TEST(DesignResults, ClearErrors) {
@@ -535,6 +821,12 @@ TEST(DesignResults, ClearErrors) {
   write(dir / "no-N.csv", "scenario,I_fit\nNg,0.1\n");
   write(dir / "one-N.csv", "N,I_fit\n10,0.1\n10,0.2\n20,\n");
   write(dir / "no-scenario.csv", "N,I_fit\n10,0.1\n20,0.2\n");
+  write(dir / "no-log-R.csv", "N,R_over_h,I_fit\n10,50,0.1\n20,50,0.2\n");
+  write(dir / "half-pair.csv", "N,I_fit,fit_article_I\n10,0.1,0.1\n20,0.2,0.2\n");
+  write(dir / "one-row-radius.csv",
+        "N,log_R_over_H0,R_over_h,I_fit\n10,4,50,0.1\n20,4,50,0.2\n10,5,150,0.1\n20,5,,0.2\n");
+  write(dir / "no-model-I.csv",
+        "N,log_R_over_H0,R_over_h,I_fit,fit_local_I,fit_local_r2\n10,4,50,0.1,,0.9\n20,4,50,0.2,,0.9\n");
   expect_mentions(error_of([&] { fit_results_csv(dir / "no-I.csv", "", "--results"); }),
                   {"--results", "no-I.csv", "I_fit", "found: N, R"});
   expect_mentions(error_of([&] { fit_results_csv(dir / "no-N.csv", "", "--results"); }), {"--results", "'N'"});
@@ -544,4 +836,13 @@ TEST(DesignResults, ClearErrors) {
                   {"--results", "no scenario column"});
   expect_mentions(error_of([&] { fit_results_csv(dir / "absent.csv", "", "plan.toml: results"); }),
                   {"plan.toml: results", "does not exist"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "no-log-R.csv", "", "--results"); }),
+                  {"--results", "no-log-R.csv", "'R_over_h'", "'log_R_over_H0'"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "half-pair.csv", "", "--results"); }),
+                  {"--results", "half-pair.csv", "'fit_article_I' but not 'fit_article_r2'"});
+  // The last row has no R_over_h, so it is left out beside the rows with one; log_R_over_H0 = 5 keeps one row.
+  expect_mentions(error_of([&] { fit_results_csv(dir / "one-row-radius.csv", "", "--results"); }),
+                  {"--results", "one-row-radius.csv", "I_fit", "log_R_over_H0 = 5", "at least 2 points, got 1"});
+  expect_mentions(error_of([&] { fit_results_csv(dir / "no-model-I.csv", "", "--results"); }),
+                  {"--results", "no-model-I.csv", "fit_local_I", "0 usable rows"});
 }

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <toml++/toml.h>
@@ -60,7 +61,7 @@ std::string unknown_key_message(const std::string& key) {
   return s + "; allowed keys: " + all;
 }
 
-// ---- results.csv ------------------------------------------------------------------------
+// ---- CSV fields -------------------------------------------------------------------------
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
@@ -133,6 +134,66 @@ double degrees(double rad) { return rad / deg; }
 
 double max_end_deviation(const theory::CurvatureFigures& c) {
   return std::max(c.deviation_downslope_end, c.deviation_upslope_end);
+}
+
+// The power laws behind an interpolated I as flat keys prefix_a, prefix_b, ..., one array
+// entry per radius used (null without the fit).
+void put_fits(nlohmann::json& j, const std::string& prefix, const std::optional<InterpolatedI>& f) {
+  nlohmann::json a = nlohmann::json::array(), b = a, r2 = a, points = a, N_min = a, N_max = a, R_over_h = a,
+                 log_R = a, weight = a;
+  if (f)
+    for (std::size_t i = 0; i < f->groups.size(); ++i) {
+      const RadiusFit& g = f->groups[i];
+      a.push_back(number(g.fit.a));
+      b.push_back(number(g.fit.b));
+      r2.push_back(number(g.fit.r2));
+      points.push_back(g.fit.points);
+      N_min.push_back(number(g.fit.N_min));
+      N_max.push_back(number(g.fit.N_max));
+      R_over_h.push_back(number(g.R_over_h));
+      log_R.push_back(g.log_R_over_H0 ? number(*g.log_R_over_H0) : nlohmann::json(nullptr));
+      weight.push_back(number(f->weights[i]));
+    }
+  const auto put = [&](const char* key, const nlohmann::json& v) {
+    j[prefix + "_" + key] = f ? v : nlohmann::json(nullptr);
+  };
+  put("a", a);
+  put("b", b);
+  put("r2", r2);
+  put("points", points);
+  put("N_min", N_min);
+  put("N_max", N_max);
+  put("R_over_h", R_over_h);
+  put("log_R_over_H0", log_R);
+  put("weight", weight);
+  j[prefix + "_R_over_h_covered_min"] = f ? number(f->R_over_h_min) : nlohmann::json(nullptr);
+  j[prefix + "_R_over_h_covered_max"] = f ? number(f->R_over_h_max) : nlohmann::json(nullptr);
+}
+
+// How an interpolated I was obtained, for the table.
+std::string interpolation_note(const InterpolatedI& f) {
+  if (!f.groups.front().log_R_over_H0) return "one fit, the cases have no radius";
+  if (f.groups.size() == 2)
+    return fmt::format("interpolated in ln(R/h) between R/h = {:.4g} and {:.4g}", f.groups[0].R_over_h,
+                       f.groups[1].R_over_h);
+  return fmt::format("at R/h = {:.4g}{}", f.groups.front().R_over_h,
+                     f.R_over_h_outside ? fmt::format(", the nearest of [{:.4g}, {:.4g}]", f.R_over_h_min, f.R_over_h_max)
+                                        : std::string());
+}
+
+// One table line per power law an interpolated I used.
+template <class Line>
+void fit_lines(Line& line, const std::string& column, const InterpolatedI& f) {
+  for (std::size_t i = 0; i < f.groups.size(); ++i) {
+    const RadiusFit& g = f.groups[i];
+    line(g.log_R_over_H0 ? fmt::format("  {} = a N^b at R/h = {:.4g}", column, g.R_over_h)
+                         : fmt::format("  {} = a N^b", column),
+         fmt::format("{:.4g}, {:.4g}", g.fit.a, g.fit.b),
+         fmt::format("a, b ({} rows, N in [{:g}, {:g}], R^2 = {:.3f} in log space{}{})", g.fit.points, g.fit.N_min,
+                     g.fit.N_max, g.fit.r2,
+                     g.log_R_over_H0 ? fmt::format(", log_R_over_H0 = {:g}", *g.log_R_over_H0) : std::string(),
+                     f.groups.size() > 1 ? fmt::format(", weight {:.3f}", f.weights[i]) : std::string()));
+  }
 }
 
 }  // namespace
@@ -231,61 +292,219 @@ PowerLawFit fit_power_law(const std::vector<double>& N, const std::vector<double
   return f;
 }
 
-PowerLawFit fit_results_csv(const fs::path& file, const std::string& scenario, const std::string& origin) {
+// ---- per-radius fits and the interpolation in R/h ---------------------------------------
+
+std::vector<RadiusFit> fit_per_radius(const std::vector<RadiusPoint>& points) {
+  if (points.empty()) throw std::invalid_argument("no rows to fit");
+  const bool with_radius = points.front().log_R_over_H0.has_value();
+  std::vector<std::optional<double>> keys;
+  for (const RadiusPoint& p : points) {
+    if (p.log_R_over_H0.has_value() != with_radius)
+      throw std::invalid_argument("rows with and without a radius (R_over_h) are mixed");
+    if (std::find(keys.begin(), keys.end(), p.log_R_over_H0) == keys.end()) keys.push_back(p.log_R_over_H0);
+  }
+  std::vector<RadiusFit> fits;
+  for (const auto& key : keys) {
+    std::vector<double> N, I;
+    double sum_ln_R_over_h = 0.0;
+    for (const RadiusPoint& p : points)
+      if (p.log_R_over_H0 == key) {
+        N.push_back(p.N);
+        I.push_back(p.I);
+        sum_ln_R_over_h += std::log(p.R_over_h);
+      }
+    RadiusFit g;
+    g.log_R_over_H0 = key;
+    if (key) g.R_over_h = std::exp(sum_ln_R_over_h / static_cast<double>(N.size()));
+    try {
+      g.fit = fit_power_law(N, I);
+    } catch (const std::invalid_argument& e) {
+      if (!key) throw;
+      throw std::invalid_argument(fmt::format("at log_R_over_H0 = {:g}: {}", *key, e.what()));
+    }
+    fits.push_back(g);
+  }
+  std::sort(fits.begin(), fits.end(), [](const RadiusFit& x, const RadiusFit& y) { return x.R_over_h < y.R_over_h; });
+  for (std::size_t i = 1; i < fits.size(); ++i)
+    if (!(fits[i].R_over_h > fits[i - 1].R_over_h))
+      throw std::invalid_argument(fmt::format("log_R_over_H0 = {:g} and {:g} have the same R/h {:g}",
+                                              *fits[i - 1].log_R_over_H0, *fits[i].log_R_over_H0, fits[i].R_over_h));
+  return fits;
+}
+
+InterpolatedI interpolate_I(const std::vector<RadiusFit>& fits, double N, double R_over_h) {
+  if (fits.empty()) throw std::invalid_argument("interpolate_I: no fits");
+  InterpolatedI out;
+  const bool with_radius = fits.front().log_R_over_H0.has_value();
+  if (with_radius) {
+    out.R_over_h_min = fits.front().R_over_h;
+    out.R_over_h_max = fits.back().R_over_h;
+    out.R_over_h_outside = R_over_h < out.R_over_h_min || R_over_h > out.R_over_h_max;
+  }
+  // The first group at or above R/h; the bracket is [upper - 1, upper].
+  const auto upper = std::find_if(fits.begin(), fits.end(), [&](const RadiusFit& g) { return g.R_over_h >= R_over_h; });
+  if (!with_radius || upper == fits.begin()) {
+    out.groups = {fits.front()};
+  } else if (upper == fits.end()) {
+    out.groups = {fits.back()};
+  } else if (upper->R_over_h == R_over_h) {
+    out.groups = {*upper};
+  } else {
+    out.groups = {*(upper - 1), *upper};
+  }
+  if (out.groups.size() == 1) {
+    out.weights = {1.0};
+  } else {
+    const double lo = out.groups[0].R_over_h, hi = out.groups[1].R_over_h;
+    const double t = std::log(R_over_h / lo) / std::log(hi / lo);
+    out.weights = {1.0 - t, t};
+  }
+  double ln_I = 0.0;
+  out.N_min = 0.0;
+  out.N_max = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < out.groups.size(); ++i) {
+    const PowerLawFit& f = out.groups[i].fit;
+    ln_I += out.weights[i] * std::log(f.at(N));
+    out.N_min = std::max(out.N_min, f.N_min);
+    out.N_max = std::min(out.N_max, f.N_max);
+  }
+  out.I = std::exp(ln_I);
+  out.N_outside = N < out.N_min || N > out.N_max;
+  return out;
+}
+
+const CoriolisModelFits* best_coriolis_model(const std::vector<CoriolisModelFits>& models) {
+  const CoriolisModelFits* best = nullptr;
+  for (const CoriolisModelFits& m : models)
+    if (std::isfinite(m.mean_r2) && (!best || m.mean_r2 > best->mean_r2)) best = &m;
+  return best;
+}
+
+// ---- results.csv ------------------------------------------------------------------------
+
+SweepFits fit_results_csv(const fs::path& file, const std::string& scenario, const std::string& origin) {
   std::ifstream in(file);
   if (!fs::exists(file)) fail(origin, fmt::format("file \"{}\" does not exist (a sweep's results.csv is expected)", file.string()));
   if (!in) fail(origin, fmt::format("cannot read \"{}\"", file.string()));
+  const std::string name = file.string();
   std::string line;
   std::vector<std::string> header;
   while (header.empty() && std::getline(in, line)) {
     const std::string t = trim(line);
     if (!t.empty() && t[0] != '#') header = split_csv(t);
   }
-  auto column = [&](std::initializer_list<const char*> names) -> std::optional<std::size_t> {
-    for (const char* name : names) {
-      const auto it = std::find(header.begin(), header.end(), name);
+  auto column = [&](std::initializer_list<std::string> names) -> std::optional<std::size_t> {
+    for (const std::string& n : names) {
+      const auto it = std::find(header.begin(), header.end(), n);
       if (it != header.end()) return static_cast<std::size_t>(it - header.begin());
     }
     return std::nullopt;
   };
   const auto col_N = column({"N"}), col_I = column({"I_fit"});
   const auto col_scenario = column({"scenario", "field.scenario"});
+  const auto col_R_over_h = column({"R_over_h"}), col_log_R = column({"log_R_over_H0", "field.log_R_over_H0"});
   if (!col_N || !col_I) {
     std::string cols;
     for (const auto& h : header) cols += (cols.empty() ? "" : ", ") + h;
-    fail(origin, fmt::format("\"{}\" has no column {}{}; found: {}", file.string(), !col_N ? "'N'" : "'I_fit'",
+    fail(origin, fmt::format("\"{}\" has no column {}{}; found: {}", name, !col_N ? "'N'" : "'I_fit'",
                              !col_N && !col_I ? " nor 'I_fit'" : "", cols.empty() ? "(no header)" : cols));
   }
   if (!scenario.empty() && !col_scenario)
-    fail(origin, fmt::format("\"{}\" has no scenario column to select '{}' from", file.string(), scenario));
+    fail(origin, fmt::format("\"{}\" has no scenario column to select '{}' from", name, scenario));
+  if (col_R_over_h && !col_log_R)
+    fail(origin, fmt::format("\"{}\" has a column 'R_over_h' but no 'log_R_over_H0' to group the radii by", name));
+  // Each Coriolis model's fitted I and R^2, as a pair.
+  struct ModelColumns {
+    theory::CoriolisModel model;
+    std::size_t I, r2;
+  };
+  std::vector<ModelColumns> model_columns;
+  for (const theory::CoriolisModel m : theory::all_coriolis_models) {
+    const std::string I_name = fmt::format("fit_{}_I", theory::to_string(m));
+    const std::string r2_name = fmt::format("fit_{}_r2", theory::to_string(m));
+    const auto I_col = column({I_name}), r2_col = column({r2_name});
+    if (I_col && r2_col) model_columns.push_back({m, *I_col, *r2_col});
+    else if (I_col || r2_col)
+      fail(origin, fmt::format("\"{}\" has a column '{}' but not '{}'", name, I_col ? I_name : r2_name,
+                               I_col ? r2_name : I_name));
+  }
 
-  std::vector<double> Ns, Is;
-  std::vector<std::string> scenarios;
+  std::vector<RadiusPoint> I_points;
+  std::vector<std::string> point_scenarios;  // of each of I_points
+  std::vector<std::vector<RadiusPoint>> model_points(model_columns.size());
+  std::vector<std::vector<double>> model_r2(model_columns.size());
   std::size_t rows = 0;
   while (std::getline(in, line)) {
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     ++rows;
     const auto f = split_csv(t);
+    const auto field = [&](std::optional<std::size_t> col) {
+      return col && *col < f.size() ? to_number(f[*col]) : std::nullopt;
+    };
+    const auto positive = [&](std::optional<std::size_t> col) {
+      const auto v = field(col);
+      return v && *v > 0.0 ? v : std::nullopt;
+    };
     const std::string sc = col_scenario && *col_scenario < f.size() ? f[*col_scenario] : "";
     if (!scenario.empty() && sc != scenario) continue;
-    const auto N = *col_N < f.size() ? to_number(f[*col_N]) : std::nullopt;
-    const auto I = *col_I < f.size() ? to_number(f[*col_I]) : std::nullopt;
-    if (!N || !I || !(*N > 0.0) || !(*I > 0.0)) continue;  // a failed or unfinished case
-    Ns.push_back(*N);
-    Is.push_back(*I);
-    if (col_scenario && std::find(scenarios.begin(), scenarios.end(), sc) == scenarios.end()) scenarios.push_back(sc);
+    const auto N = positive(col_N), I = positive(col_I);
+    if (!N || !I) continue;  // a failed or unfinished case
+    RadiusPoint point{std::nullopt, 0.0, *N, *I};
+    if (const auto R_over_h = positive(col_R_over_h)) {
+      point.log_R_over_H0 = field(col_log_R);
+      if (!point.log_R_over_H0)
+        fail(origin, fmt::format("\"{}\": data row {} has R_over_h {:g} but no log_R_over_H0", name, rows, *R_over_h));
+      point.R_over_h = *R_over_h;
+    }
+    I_points.push_back(point);
+    point_scenarios.push_back(sc);
+    for (std::size_t m = 0; m < model_columns.size(); ++m) {
+      if (const auto model_I = positive(model_columns[m].I)) {
+        RadiusPoint p = point;
+        p.I = *model_I;
+        model_points[m].push_back(p);
+      }
+      if (const auto r2 = field(model_columns[m].r2)) model_r2[m].push_back(*r2);
+    }
   }
-  PowerLawFit fit;
-  try {
-    fit = fit_power_law(Ns, Is);
-  } catch (const std::invalid_argument& e) {
-    fail(origin, fmt::format("\"{}\": {} usable rows of {}{} (N > 0 and I_fit > 0 needed at 2 or more distinct N): {}",
-                             file.string(), Ns.size(), rows, scenario.empty() ? "" : " with scenario " + scenario,
-                             e.what()));
+
+  SweepFits out;
+  // Rows without a radius (Ng) have no R/h to interpolate at: beside rows with one they are left out.
+  const auto without_radius = [](const RadiusPoint& p) { return !p.log_R_over_H0; };
+  const bool left_out = !std::all_of(I_points.begin(), I_points.end(), without_radius);
+  for (std::size_t i = 0; i < I_points.size(); ++i) {
+    if (left_out && without_radius(I_points[i])) ++out.rows_without_radius_left_out;
+    else if (col_scenario && std::find(out.scenarios.begin(), out.scenarios.end(), point_scenarios[i]) ==
+                                 out.scenarios.end())
+      out.scenarios.push_back(point_scenarios[i]);
   }
-  fit.scenarios = std::move(scenarios);
-  return fit;
+  if (left_out) {
+    std::erase_if(I_points, without_radius);
+    for (auto& points : model_points) std::erase_if(points, without_radius);
+  }
+  const auto fit = [&](const std::vector<RadiusPoint>& points, const std::string& what) {
+    try {
+      return fit_per_radius(points);
+    } catch (const std::invalid_argument& e) {
+      fail(origin, fmt::format("\"{}\": {} usable rows of {}{} for {} (N > 0 and {} > 0 needed at 2 or more distinct N "
+                               "at each radius): {}", name, points.size(), rows,
+                               scenario.empty() ? "" : " with scenario " + scenario, what, what, e.what()));
+    }
+  };
+  out.I_fit = fit(I_points, "I_fit");
+  for (std::size_t m = 0; m < model_columns.size(); ++m) {
+    if (model_points[m].empty() && model_r2[m].empty()) continue;  // e.g. only cases without Coriolis
+    CoriolisModelFits fits;
+    fits.model = model_columns[m].model;
+    fits.I = fit(model_points[m], fmt::format("fit_{}_I", theory::to_string(fits.model)));
+    fits.r2_rows = model_r2[m].size();
+    fits.mean_r2 = model_r2[m].empty() ? std::numeric_limits<double>::quiet_NaN()
+                                       : std::accumulate(model_r2[m].begin(), model_r2[m].end(), 0.0) /
+                                             static_cast<double>(model_r2[m].size());
+    out.coriolis_models.push_back(std::move(fits));
+  }
+  return out;
 }
 
 // ---- resolving the inputs ---------------------------------------------------------------
@@ -356,8 +575,19 @@ DesignInput resolve_design(const DesignSpec& flags, const DesignSpec& file) {
     in.inertial_number_source = "given";
   } else if (src.results) {
     in.results = src.results->value;
-    in.fit = fit_results_csv(in.results, scenario ? scenario->value : "", src.results->origin);
-    in.inertial_number = in.fit->at(in.N);
+    in.sweep = fit_results_csv(in.results, scenario ? scenario->value : "", src.results->origin);
+    in.results_scenario = scenario ? scenario->value : "";
+    // A centrifuge always rotates: of a sweep with several fields, the rows with Coriolis
+    // describe the experiment, unless --scenario says otherwise.
+    const auto& found = in.sweep->scenarios;
+    if (!scenario && found.size() > 1 &&
+        std::find(found.begin(), found.end(), design_default_scenario) != found.end()) {
+      in.sweep = fit_results_csv(in.results, design_default_scenario, src.results->origin);
+      in.results_scenario = design_default_scenario;
+      in.results_scenario_is_default = true;
+    }
+    in.inertial_number_fit = interpolate_I(in.sweep->I_fit, in.N, in.radius / in.depth);
+    in.inertial_number = in.inertial_number_fit->I;
     in.inertial_number_source = "results.csv fit";
   }
   return in;
@@ -395,6 +625,22 @@ DesignReport compute_design(const DesignInput& in) {
     r.coriolis_surface_ratio = 2.0 * p.omega * u_h / (p.g_eff * std::cos(slope));
   } catch (const std::runtime_error&) {
     // No steady column (dilating lift-off): reported as absent, and warned about below.
+  }
+  // The design's Coriolis figure: the model that fits the simulated profiles best, at the I
+  // the simulations gave that model; without simulations, the local closed form at I.
+  r.coriolis_model = CoriolisModel::local;
+  r.coriolis_model_I = I;
+  if (in.sweep)
+    if (const CoriolisModelFits* best = best_coriolis_model(in.sweep->coriolis_models)) {
+      r.coriolis_model_fits = *best;
+      r.coriolis_model = best->model;
+      r.coriolis_model_I_fit = interpolate_I(best->I, in.N, in.radius / in.depth);
+      r.coriolis_model_I = r.coriolis_model_I_fit->I;
+    }
+  try {
+    r.surface_velocity_coriolis_model = theory::coriolis_velocity(r.coriolis_model, p.h, r.coriolis_model_I, p);
+  } catch (const std::runtime_error&) {
+    // The column model without a steady flow at that I: reported as absent.
   }
 
   r.R_over_h = in.radius / in.depth;
@@ -445,15 +691,34 @@ DesignReport compute_design(const DesignInput& in) {
     warn("supercritical", fmt::format("Froude number {:.3g} > {:g}: supercritical flow; surface waves cannot travel "
                                       "up the flume and roll waves may grow, so a steady uniform flow needs a long "
                                       "flume (the prototype has the same Froude number)", r.froude, design_max_froude));
-  if (in.fit && (in.N < in.fit->N_min || in.N > in.fit->N_max))
-    warn("extrapolated-I", fmt::format("N = {:.4g} is outside the sweep's range [{:g}, {:g}]: I = {:.4g} is "
-                                       "extrapolated from the power law", in.N, in.fit->N_min, in.fit->N_max, I));
-  if (in.fit && in.fit->scenarios.size() > 1) {
+  const double R_over_h = r.R_over_h;
+  const auto warn_extrapolated = [&](const std::string& column, const InterpolatedI& f) {
+    std::vector<std::string> notes;
+    if (f.R_over_h_outside)
+      notes.push_back(fmt::format("R/h = {:.4g} is outside the range of the sweep's radii [{:.4g}, {:.4g}]: I is "
+                                  "that of the nearest radius, R/h = {:.4g}", R_over_h, f.R_over_h_min,
+                                  f.R_over_h_max, f.groups.front().R_over_h));
+    if (f.N_outside)
+      notes.push_back(fmt::format("N = {:.4g} is outside the sweep's N range [{:g}, {:g}]: I is extrapolated from "
+                                  "the power law", in.N, f.N_min, f.N_max));
+    if (notes.empty()) return;
+    std::string text;
+    for (const auto& n : notes) text += (text.empty() ? "" : "; ") + n;
+    warn("results-extrapolated", fmt::format("{} (I = {:.4g}): {}", column, f.I, text));
+  };
+  if (in.inertial_number_fit) warn_extrapolated("I_fit", *in.inertial_number_fit);
+  if (r.coriolis_model_I_fit)
+    warn_extrapolated(fmt::format("fit_{}_I", theory::to_string(r.coriolis_model)), *r.coriolis_model_I_fit);
+  if (in.sweep && in.sweep->scenarios.size() > 1) {
     std::string list;
-    for (const auto& s : in.fit->scenarios) list += (list.empty() ? "" : ", ") + s;
-    warn("mixed-scenarios", fmt::format("the I(N) fit mixes the scenarios {} of results.csv; choose one with --scenario",
-                                        list));
+    for (const auto& s : in.sweep->scenarios) list += (list.empty() ? "" : ", ") + s;
+    warn("mixed-scenarios",
+         fmt::format("the I(N) fits mix the scenarios {} of results.csv; choose one with --scenario", list));
   }
+  if (in.sweep && in.sweep->rows_without_radius_left_out > 0)
+    warn("results-without-radius",
+         fmt::format("{} rows of results.csv without a radius (no R_over_h, e.g. Ng) are left out of the I(N) fits: "
+                     "beside the rows with one they have no R/h to be interpolated at", in.sweep->rows_without_radius_left_out));
   return r;
 }
 
@@ -483,13 +748,15 @@ std::string design_table(const DesignReport& r) {
   line("flume length L", num(in.length), "m");
   line("solid fraction phi", num(in.phi), "-");
   line("particle density rho", num(in.density), "kg/m^3");
-  line("inertial number I", num(in.inertial_number), fmt::format("- ({})", in.inertial_number_source));
-  if (in.fit)
-    line(fmt::format("I(N) = a N^b fitted to {}", in.results.filename().string()),
-         fmt::format("{:.4g}, {:.4g}", in.fit->a, in.fit->b),
-         fmt::format("a, b ({} rows, N in [{:g}, {:g}], R^2 = {:.3f} in log space)", in.fit->points, in.fit->N_min,
-                     in.fit->N_max, in.fit->r2));
-
+  line("inertial number I", num(in.inertial_number),
+       in.inertial_number_fit ? fmt::format("- (I_fit of {}, {})", in.results.filename().string(),
+                                            interpolation_note(*in.inertial_number_fit))
+                              : fmt::format("- ({})", in.inertial_number_source));
+  if (in.inertial_number_fit) fit_lines(line, "I_fit", *in.inertial_number_fit);
+  if (in.sweep)
+    line("rows of results.csv used", in.results_scenario.empty() ? std::string("all") : in.results_scenario,
+         in.results_scenario_is_default ? "(scenario with Coriolis, the centrifuge's field; --scenario for another)"
+                                        : (in.results_scenario.empty() ? "(every scenario)" : "(--scenario)"));
   s += "flow scales (no Coriolis)\n";
   line("g_eff = omega^2 R = N g", num(r.flow.g_eff), "m/s^2");
   line("u* = sqrt(N g h phi cos zeta)", num(r.u_star), "m/s");
@@ -501,9 +768,33 @@ std::string design_table(const DesignReport& r) {
                    in.sense > 0 ? "presses down on" : "lifts");
   line("u_co = omega h^2 / d", num(r.u_co), "m/s");
   line("u_co / u*", num(r.u_co_over_u_star), "-");
-  line("k = (1/3) I phi u_co/u* (relative change of u(h))", num(r.coriolis_correction), "-");
-  line("u(h), local model (closed form)", num(r.surface_velocity_coriolis), "m/s");
-  line("u(h), column model (ODE)", r.surface_velocity_coriolis_ode ? num(*r.surface_velocity_coriolis_ode) : "none",
+  line("k = (1/3) I phi u_co/u*", num(r.coriolis_correction), "- (the local model's relative change of u(h))");
+  const std::string model = std::string(theory::to_string(r.coriolis_model));
+  const auto model_velocity = [&](const std::optional<double>& u) { return u ? num(*u) : std::string("none"); };
+  if (r.coriolis_model_fits) {
+    std::string others;
+    for (const auto& m : in.sweep->coriolis_models)
+      if (m.model != r.coriolis_model) others += fmt::format(", {} {:.4f}", theory::to_string(m.model), m.mean_r2);
+    line("model fitting the simulated profiles best", model,
+         fmt::format("(mean R^2 {:.4f} over {} rows{})", r.coriolis_model_fits->mean_r2, r.coriolis_model_fits->r2_rows,
+                     others));
+    line(fmt::format("I of the {} model, fit_{}_I", model, model), num(r.coriolis_model_I),
+         fmt::format("- ({})", interpolation_note(*r.coriolis_model_I_fit)));
+    fit_lines(line, fmt::format("fit_{}_I", model), *r.coriolis_model_I_fit);
+    line(fmt::format("u(h), {} model at its I (the design's u(h))", model),
+         model_velocity(r.surface_velocity_coriolis_model),
+         r.surface_velocity_coriolis_model ? "m/s" : "(no steady flow)");
+    s += fmt::format("  the models at the constant I = {:.4g} (I_fit, the local model's fitted I):\n", in.inertial_number);
+  } else {
+    line("model of the design's u(h)", model,
+         in.sweep ? "(results.csv has no Coriolis fits: the constant-I closed form)"
+                  : "(no --results: the constant-I closed form)");
+  }
+  line("u(h), local model (closed form)", num(r.surface_velocity_coriolis),
+       r.coriolis_model_fits && r.coriolis_model == theory::CoriolisModel::article
+           ? "m/s (its correction has the opposite sign to the simulations')"
+           : "m/s");
+  line("u(h), column model (ODE)", model_velocity(r.surface_velocity_coriolis_ode),
        r.surface_velocity_coriolis_ode ? "m/s" : "(no steady flow)");
   line("u(h), the article's printed form", num(r.surface_velocity_coriolis_article), "m/s");
   line("Delta u_co = u(h) local - u(h) Bagnold", num(r.delta_u_coriolis), "m/s");
@@ -556,13 +847,10 @@ nlohmann::json design_json(const DesignReport& r) {
   j["density"] = in.density;
   j["inertial_number"] = in.inertial_number;
   j["inertial_number_source"] = in.inertial_number_source;
-  j["results_file"] = in.fit ? nlohmann::json(in.results.string()) : nlohmann::json(nullptr);
-  j["results_fit_a"] = in.fit ? number(in.fit->a) : nlohmann::json(nullptr);
-  j["results_fit_b"] = in.fit ? number(in.fit->b) : nlohmann::json(nullptr);
-  j["results_fit_r2"] = in.fit ? number(in.fit->r2) : nlohmann::json(nullptr);
-  j["results_fit_points"] = in.fit ? nlohmann::json(in.fit->points) : nlohmann::json(nullptr);
-  j["results_fit_N_min"] = in.fit ? number(in.fit->N_min) : nlohmann::json(nullptr);
-  j["results_fit_N_max"] = in.fit ? number(in.fit->N_max) : nlohmann::json(nullptr);
+  j["results_file"] = in.sweep ? nlohmann::json(in.results.string()) : nlohmann::json(nullptr);
+  j["results_scenario"] = in.sweep && !in.results_scenario.empty() ? nlohmann::json(in.results_scenario) : nlohmann::json(nullptr);
+  j["results_scenario_is_default"] = in.results_scenario_is_default;
+  put_fits(j, "results_fit", in.inertial_number_fit);
   // flow scales
   j["g_eff"] = r.flow.g_eff;
   j["h_over_d"] = in.depth / in.diameter;
@@ -582,6 +870,22 @@ nlohmann::json design_json(const DesignReport& r) {
   j["delta_u_coriolis_ode"] =
       r.surface_velocity_coriolis_ode ? number(*r.surface_velocity_coriolis_ode - r.surface_velocity) : nlohmann::json(nullptr);
   j["coriolis_surface_ratio"] = number(r.coriolis_surface_ratio);
+  j["coriolis_model"] = theory::to_string(r.coriolis_model);
+  j["coriolis_model_source"] = r.coriolis_model_fits ? "results.csv: best mean R^2"
+                               : in.sweep            ? "default: local (results.csv has no Coriolis fits)"
+                                                     : "default: local (no --results)";
+  j["coriolis_model_mean_r2"] = r.coriolis_model_fits ? number(r.coriolis_model_fits->mean_r2) : nlohmann::json(nullptr);
+  j["coriolis_model_r2_rows"] = r.coriolis_model_fits ? nlohmann::json(r.coriolis_model_fits->r2_rows) : nlohmann::json(nullptr);
+  for (const theory::CoriolisModel m : theory::all_coriolis_models) {
+    nlohmann::json mean = nullptr;
+    if (in.sweep)
+      for (const auto& fits : in.sweep->coriolis_models)
+        if (fits.model == m) mean = number(fits.mean_r2);
+    j[fmt::format("coriolis_model_mean_r2_{}", theory::to_string(m))] = mean;
+  }
+  j["coriolis_model_inertial_number"] = number(r.coriolis_model_I);
+  put_fits(j, "coriolis_model_fit", r.coriolis_model_I_fit);
+  j["surface_velocity_coriolis_model"] = number(r.surface_velocity_coriolis_model);
   // curvature
   j["R_over_h"] = number(r.R_over_h);
   j["curvature_ok"] = r.curvature_ok;

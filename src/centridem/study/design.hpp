@@ -5,6 +5,7 @@
 // inputs (flags, a small TOML file, a sweep's results.csv) and the report. docs/design.md
 // documents every key and threshold.
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,8 @@ inline constexpr double design_dilating_closed_form_k = 0.5; // local closed for
 inline constexpr double design_dilating_liftoff_k = 1.0;     // column model: no steady flow
 inline constexpr double design_max_froude = 1.0;             // supercritical above
 inline constexpr double design_max_end_deviation_deg = 1.0;  // local slope change at the ends
+// With --results and no --scenario, of a sweep with several fields: the rows of this one.
+inline constexpr const char* design_default_scenario = "centrifugal+coriolis";
 
 /// One value of the design as given, with where it came from ("--radius" or "file: radius"),
 /// so that an error names what the user typed.
@@ -59,7 +62,6 @@ struct PowerLawFit {
   double r2 = 0.0;  ///< in log space (NaN if every ln I is equal)
   std::size_t points = 0;
   double N_min = 0.0, N_max = 0.0;
-  std::vector<std::string> scenarios;  ///< distinct values of a scenario column among the rows used
   double at(double N) const;
 };
 
@@ -67,13 +69,80 @@ struct PowerLawFit {
 /// at >= 2 distinct N.
 PowerLawFit fit_power_law(const std::vector<double>& N, const std::vector<double>& I);
 
-/// The fit over the rows of a sweep's results.csv (columns N and I_fit; '#' lines are
-/// comments; rows whose N or I_fit is not a positive number, e.g. failed cases, are
-/// skipped). With a non-empty `scenario` only rows whose `scenario` (or `field.scenario`)
-/// column equals it. Throws io::CaseError naming `origin` if the file cannot be read, lacks
-/// the columns or has too few usable rows.
-PowerLawFit fit_results_csv(const std::filesystem::path& file, const std::string& scenario,
-                            const std::string& origin);
+/// One case of a sweep as the per-radius fits see it: its radius (if it has one), N and one
+/// fitted I (I_fit or a model's fit_<model>_I).
+struct RadiusPoint {
+  std::optional<double> log_R_over_H0;  ///< the sweep's radius parameter; none without a radius (Ng)
+  double R_over_h = 0.0;                ///< the case's own R/h (its h is measured); unused without a radius
+  double N = 0.0;
+  double I = 0.0;
+};
+
+/// The cases of a sweep at one radius, I(N) = a N^b fitted over their N. With Coriolis, I
+/// changes several-fold across radii at one N, so each radius has its own fit.
+struct RadiusFit {
+  std::optional<double> log_R_over_H0;  ///< none: the cases have no radius (Ng)
+  /// exp of the mean ln(R_over_h) of the cases (R/h varies a little with N as h does): the
+  /// group's abscissa for the interpolation in R/h; NaN without a radius.
+  double R_over_h = std::numeric_limits<double>::quiet_NaN();
+  PowerLawFit fit;
+};
+
+/// Groups the points by log_R_over_H0 and fits each group; sorted by R_over_h. Points
+/// without a radius form one group, alone. Throws std::invalid_argument (naming the group)
+/// if there are no points, if points with and without a radius are mixed, if a group has too
+/// few points for fit_power_law or if two groups share one R_over_h.
+std::vector<RadiusFit> fit_per_radius(const std::vector<RadiusPoint>& points);
+
+/// I at a design's N and R/h from per-radius fits: each group's power law at N, ln I
+/// interpolated linearly in ln(R/h) between the two groups that bracket R/h. Outside the
+/// groups' R/h range (or with one group) the nearest group alone; outside a used group's N
+/// range its power law is extrapolated. Both are flagged so that the report can warn.
+struct InterpolatedI {
+  double I = 0.0;
+  std::vector<RadiusFit> groups;  ///< the 1 or 2 groups used
+  std::vector<double> weights;    ///< their weights in ln I, summing to 1
+  /// R/h range the sweep's groups cover (NaN without a radius)
+  double R_over_h_min = std::numeric_limits<double>::quiet_NaN();
+  double R_over_h_max = std::numeric_limits<double>::quiet_NaN();
+  double N_min = 0.0, N_max = 0.0;  ///< N range inside every used group's fit
+  bool R_over_h_outside = false;    ///< R/h outside [R_over_h_min, R_over_h_max]
+  bool N_outside = false;           ///< N outside [N_min, N_max]
+};
+
+/// Throws std::invalid_argument if `fits` is empty.
+InterpolatedI interpolate_I(const std::vector<RadiusFit>& fits, double N, double R_over_h);
+
+/// One Coriolis model's profile fits in a sweep (columns fit_<model>_I and fit_<model>_r2).
+struct CoriolisModelFits {
+  theory::CoriolisModel model = theory::CoriolisModel::local;
+  double mean_r2 = 0.0;       ///< mean of fit_<model>_r2 over the rows used where it is finite
+  std::size_t r2_rows = 0;    ///< the rows in that mean
+  std::vector<RadiusFit> I;   ///< fit_<model>_I per radius
+};
+
+/// The model whose profiles fit the simulations best: the largest finite mean R^2; nullptr
+/// if no model has one.
+const CoriolisModelFits* best_coriolis_model(const std::vector<CoriolisModelFits>& models);
+
+/// What the design takes from a sweep's results.csv.
+struct SweepFits {
+  std::vector<RadiusFit> I_fit;                     ///< column I_fit, per radius
+  std::vector<CoriolisModelFits> coriolis_models;  ///< the models with values, in all_coriolis_models order
+  std::vector<std::string> scenarios;  ///< distinct values of the scenario column among the rows used
+  /// rows without a radius (Ng) left out because rows with one are used too (no R/h to place them at)
+  std::size_t rows_without_radius_left_out = 0;
+};
+
+/// Reads a sweep's results.csv: columns N and I_fit; R_over_h and log_R_over_H0 (or
+/// field.log_R_over_H0) for the radius of a case, which has one if its R_over_h is a positive
+/// number; fit_<model>_I and fit_<model>_r2 for the Coriolis models, optional as pairs. '#'
+/// lines are comments; rows whose N or I_fit is not a positive number (failed cases) are
+/// skipped. With a non-empty `scenario` only rows whose `scenario` (or `field.scenario`)
+/// column equals it. Throws io::CaseError naming `origin` and the file if it cannot be read,
+/// lacks a column (or half a pair), or a radius has too few usable rows.
+SweepFits fit_results_csv(const std::filesystem::path& file, const std::string& scenario,
+                          const std::string& origin);
 
 /// The validated inputs, SI units except slope_deg.
 struct DesignInput {
@@ -87,8 +156,11 @@ struct DesignInput {
   double inertial_number = 0.1;
   std::string inertial_number_source = "default";  ///< "default", "given" or "results.csv fit"
   double density = 2000.0;                         ///< kg/m^3 (the case file's default)
-  std::optional<PowerLawFit> fit;
   std::filesystem::path results;
+  std::optional<SweepFits> sweep;                  ///< with --results
+  std::string results_scenario;                    ///< the rows' scenario; "" = all rows
+  bool results_scenario_is_default = false;        ///< chosen as design_default_scenario, not by --scenario
+  std::optional<InterpolatedI> inertial_number_fit;  ///< I from sweep->I_fit at N and R/h
 };
 
 /// Flags first, then the file, then defaults; N/omega and inertial_number/results are taken
@@ -114,6 +186,13 @@ struct DesignReport {
   double delta_u_coriolis = 0.0;
   std::optional<double> surface_velocity_coriolis_ode;  ///< column model; none: no steady flow
   std::optional<double> coriolis_surface_ratio;         ///< 2 omega u_column(h) / (g_eff cos zeta)
+  /// The design's Coriolis-corrected u(h): with --results the model that fits the simulated
+  /// profiles best, at its own fitted I; without, the constant-I local closed form at I.
+  theory::CoriolisModel coriolis_model = theory::CoriolisModel::local;
+  std::optional<CoriolisModelFits> coriolis_model_fits;  ///< its fits in the sweep; none without
+  double coriolis_model_I = 0.0;                       ///< the I it is evaluated at
+  std::optional<InterpolatedI> coriolis_model_I_fit;  ///< that I from fit_<model>_I; none without
+  std::optional<double> surface_velocity_coriolis_model;  ///< m/s; none: column model without steady flow
   // curvature
   double R_over_h = 0.0;
   bool curvature_ok = true;
