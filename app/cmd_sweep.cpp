@@ -45,7 +45,13 @@ int collect_and_plot(const fs::path& dir, bool plots) {
   const auto c = sweep::collect(dir);
   print_flush(fmt::format("collect: {} cases ({} finished, {} failed, {} not run) -> {}\n{}", c.cases, c.ok, c.failed,
                           c.missing, (dir / "results.csv").string(), c.text));
-  if (plots) {
+  if (plots && c.measurement_windows > 1) {
+    // The study's figures and comparison.md put one value per case of a scenario, N and
+    // radius; cases measured over several windows would be drawn and compared as one.
+    print_flush(fmt::format("no figures or comparison.md: the cases were measured over {} different windows "
+                            "(results.csv and exponents.json have them apart; for the article's protocol, "
+                            "tools/protocol_study.py)\n", c.measurement_windows));
+  } else if (plots) {
     run_plot_script("plot_study.py", dir.string());
     run_plot_script("compare_study.py", dir.string());  // comparison.md: our numbers beside the study's
   }

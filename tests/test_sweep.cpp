@@ -286,6 +286,12 @@ TEST(SweepExpansion, ErrorsNameTheSweepFileAndTheCase) {
   EXPECT_NE(sweep_error(later + "\"run.start_time\" = -1\n\"run.steady_time\" = 0.4\n", file).find("run.start_time"),
             std::string::npos);
   EXPECT_NO_THROW(sweep::parse_sweep(later + "\"run.start_time\" = 0.5\n\"run.steady_time\" = 0.5\n", file));
+  // The same rules when the base file sets the clock.
+  write_text(dir / "clock.toml", "[run]\nsteady = \"fixed\"\nstart_time = 0.5\nsteady_time = 0.4\n");
+  const std::string clocked = "[sweep]\nbase = \"clock.toml\"\n[[sweep.case]]\nname = \"a\"\n\"run.start_time\" = 0\n"
+                              "[[sweep.case]]\nname = \"b\"\nstart_from = \"a\"\n";
+  EXPECT_NE(sweep_error(clocked, file).find("run.steady_time: value 0.4 is before run.start_time = 0.5"), std::string::npos)
+      << sweep_error(clocked, file);
   EXPECT_NE(sweep_error(head + "[[sweep.case]]\n\"field.N\" = 1\n[[sweep.case]]\n\"field.N\" = 1\n", file).find("same folder name"),
             std::string::npos);
   EXPECT_NE(sweep_error(head + "[[sweep.case]]\nname = \"a b\"\n", file).find("name:"), std::string::npos);
@@ -614,6 +620,15 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   EXPECT_EQ(rows[0].at("basal_force_y"), "-2.0");
   EXPECT_EQ(rows[0].at("fit_bagnold_r2"), "0.99");
   EXPECT_EQ(rows[0].count("case_toml"), 0u);
+  // These summaries are written as runs before measurement_start were: quick.toml measures from
+  // a fixed time, so collect says so and takes back their "steady": true.
+  EXPECT_EQ(rows[0].at("measurement_start"), "fixed");
+  EXPECT_EQ(rows[0].at("steady"), "");
+  EXPECT_EQ(std::stod(rows[0].at("measured_from_fixed_time")), io::load_case(source_dir / "examples/quick.toml").run.steady_time);
+  // Each I also with the u* of the study's figure captions, without phi: I sqrt(phi*).
+  EXPECT_DOUBLE_EQ(std::stod(rows[0].at("I_fit_u_star_without_phi")), 0.2 * std::pow(5.0, 0.25) * std::sqrt(0.58));
+  EXPECT_DOUBLE_EQ(std::stod(rows[0].at("fit_bagnold_I_u_star_without_phi_error")),
+                   0.01 * 0.2 * std::pow(5.0, 0.25) * std::sqrt(0.58));
   const auto lost = std::find_if(rows.begin(), rows.end(), [](const auto& r) { return r.at("case") == "lost"; });
   EXPECT_EQ(lost->at("status"), "failed");
   EXPECT_EQ(lost->at("error"), "exploded, on purpose");
@@ -649,7 +664,8 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
     EXPECT_NE(table.find("| phi*, Ng | 0.58 +/- 0 (sd of 2 cases) | 0.57 | 2 Ng cases |"), std::string::npos) << table;
     EXPECT_NE(table.find("| I at N = 1, Ng, Bagnold fit, u* of Eq. 9 (with phi) | not run yet |"), std::string::npos) << table;
     // phi* is the same in every case here, so the captions' u* leaves the exponent as it is.
-    EXPECT_NE(table.find("| I ~ N^a, centrifugal, log(R/H0) = 7, u* without phi (I sqrt(phi*)) | 0.250 +/- 0.000 |"),
+    EXPECT_NE(table.find("| I ~ N^a, centrifugal, log(R/H0) = 7, measured from 0.05 s of flow (fixed), u* without phi | "
+                         "0.250 +/- 0.000 |"),
               std::string::npos) << table;
   }
   const auto report = read_text(sweep::write_report(out));
@@ -857,6 +873,11 @@ TEST(SweepRun, AContinuedCaseKeepsItsClockAndEachWindowIsFittedApart) {
   ASSERT_EQ(run_command(cmd, dir / "run.log"), 0) << read_text(dir / "run.log");
   const auto later = nlohmann::json::parse(read_text(out / "ng_N5_later/summary.json"));
   const double dt = later["dt"].get<double>();
+  // The first window ended where the second's clock starts, within one time-series sample (a
+  // fixed start falls on a sample).
+  const auto first = nlohmann::json::parse(read_text(out / "ng_N5/summary.json"));
+  EXPECT_NEAR(first["flow_time"].get<double>(), 0.006, 1e-4 + 0.6 * dt);
+  EXPECT_EQ(first["measured_from_fixed_time"], 0.004);
   EXPECT_NEAR(later["steady_time"].get<double>(), 0.006, 0.6 * dt);
   EXPECT_NEAR(later["flow_time"].get<double>(), 0.008, 0.6 * dt);  // 0.006 s before, 0.002 s measured
   EXPECT_EQ(later["measurement_start_text"].get<std::string>().rfind("fixed at 0.006 s of flow", 0), 0u)

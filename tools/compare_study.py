@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sweep_results import read_results  # noqa: E402
+from sweep_results import measurement_window, read_results  # noqa: E402
 
 
 def spread(rows, key):
@@ -58,21 +58,10 @@ def slope(x, y):
 def same_fit_group(r, f):
     """Whether case r is one of the cases behind exponent fit f: its scenario, radius and
     measurement window (once steady, or from one fixed time)."""
-    fixed = r.get("steady_time") if r.get("measurement_start") == "fixed" else None
+    fixed = measurement_window(r)
     return (r.get("scenario") == f["scenario"] and isinstance(r.get("N"), float)
             and (f["scenario"] == "Ng" or r.get("log_R_over_H0") == f.get("log_R_over_H0"))
             and fixed == f.get("measured_from_fixed_time"))
-
-
-def exponent_without_phi(f, rows):
-    """The exponent of I(N) with the captions' u* (I sqrt(phi*)): a + b/2, b the exponent of phi*
-    over the same cases, the two errors added in quadrature."""
-    same = [r for r in rows if same_fit_group(r, f) and isinstance(r.get("phi_star"), float)]
-    if len(same) < 3:
-        return "needs 3 or more values of N"
-    b, b_err = slope([math.log(r["N"]) for r in same], [math.log(r["phi_star"]) for r in same])
-    err = f.get("error") if f.get("error") is not None else f.get("error_from_points")
-    return f"{f['exponent'] + b / 2:.3f} +/- {math.hypot(err or 0.0, b_err / 2):.3f}"
 
 
 def exponent_of(rows, f, key):
@@ -143,6 +132,10 @@ def steadiness_table(rows):
 def main(folder):
     folder = Path(folder)
     rows = read_results(folder)
+    if len({measurement_window(r) for r in rows}) > 1:
+        print(f"{folder}: its cases were measured over several windows; comparison.md sets one value per case "
+              "beside the study's (for the article's protocol: tools/protocol_study.py)", file=sys.stderr)
+        return 2
     expo = json.loads((folder / "exponents.json").read_text()) if (folder / "exponents.json").exists() else {}
     ng = sorted((r for r in rows if r.get("scenario") == "Ng"), key=lambda r: r["N"])
     rot = [r for r in rows if r.get("scenario") in ("centrifugal", "centrifugal+coriolis")]
@@ -158,10 +151,8 @@ def main(folder):
     # The study gives I at N = 1 without naming the scenario it is read from: it is set beside
     # each of ours. It fits its Eq. 6 without Coriolis and its printed Eq. 16 (our `article`
     # model) with it, so those fits are the like-with-like ones. Its u* has phi in Eq. 9 and
-    # not in the captions of its Figs. 9-10: I scales as 1/u*, so each I is also given with
-    # the captions' u* (times sqrt(phi*)). For the Bagnold fit that is exact; for the printed
-    # Coriolis form it neglects the change of its correction term, about 1% of I at the largest
-    # radius.
+    # not in the captions of its Figs. 9-10, so each I is also given with the captions' u*
+    # (collect's *_u_star_without_phi columns, theory::inertial_number_with_u_star_without_phi).
     study_i1 = "about 0.08 (scenario not stated)"
     at_n1 = {"Ng": n1[0] if n1 else None}
     for scenario in ("centrifugal", "centrifugal+coriolis"):
@@ -175,12 +166,8 @@ def main(folder):
         where = "" if scenario == "Ng" else ", largest radius"
         basis = r["case"] if r else "-"
         row(f"I at N = 1, {scenario}{where}, {fit}, u* of Eq. 9 (with phi)", with_error(r, key) if r else None, study_i1, basis)
-        scaled = None
-        if r and isinstance(r.get(key), float) and isinstance(r.get("phi_star"), float):
-            root = math.sqrt(r["phi_star"])
-            err = r.get(key + "_error")
-            scaled = f"{r[key] * root:.4g}" + (f" +/- {err * root:.2g}" if isinstance(err, float) else "")
-        row(f"I at N = 1, {scenario}{where}, {fit}, u* of Figs. 9-10 (without phi)", scaled, study_i1, basis)
+        row(f"I at N = 1, {scenario}{where}, {fit}, u* of Figs. 9-10 (without phi)",
+            with_error(r, key + "_u_star_without_phi") if r else None, study_i1, basis)
     row("mu_eff, Ng", spread(ng, "mu_eff"), f"tan 24 deg = {math.tan(math.radians(24)):.4f}", cases(len(ng), "Ng cases"))
     row("f_b / (m N g), Ng", spread(ng, "basal_force_ratio"), "1", cases(len(ng), "Ng cases"))
     for quantity, label, study in [("I_fit", "I ~ N^a", "1/6 = 0.167"), ("surface_velocity", "u(h) ~ N^b", "2/3 = 0.667")]:
@@ -191,7 +178,7 @@ def main(folder):
                     where += f", measured from {f['measured_from_fixed_time']:g} s of flow (fixed)"
                 row(f"{label}, {where}", exponent_text(f), study, cases(f['n'], "values of N"))
                 if quantity == "I_fit":
-                    row(f"{label}, {where}, u* without phi (I sqrt(phi*))", exponent_without_phi(f, rows), study,
+                    row(f"{label}, {where}, u* without phi", exponent_of(rows, f, "I_fit_u_star_without_phi"), study,
                         cases(f['n'], "values of N"))
                 if quantity == "I_fit" and f["scenario"] == "centrifugal+coriolis":
                     row(f"{label}, {where}, the study's printed form (article) fit", exponent_of(

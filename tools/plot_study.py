@@ -18,7 +18,7 @@ from pathlib import Path
 import matplotlib
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sweep_results import number, read_results  # noqa: E402
+from sweep_results import measurement_window, number, read_results  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -449,6 +449,10 @@ def fig09(rows, expo, out):
 def main(folder):
     folder = Path(folder)
     rows = read_results(folder)
+    if len({measurement_window(r) for r in rows}) > 1:
+        print(f"{folder}: its cases were measured over several windows; the study's figures draw one value per "
+              "case (for the article's protocol: tools/protocol_study.py)", file=sys.stderr)
+        return 2
     expo_path = folder / "exponents.json"
     expo = json.loads(expo_path.read_text()) if expo_path.exists() else {}
     figs = folder / "figures"

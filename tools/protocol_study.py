@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare_study import exponent_of, exponent_text, with_error  # noqa: E402
-from sweep_results import read_results  # noqa: E402
+from sweep_results import measurement_window, read_results  # noqa: E402
 
 N_VALUES = [1, 2, 5, 10, 20, 50]
 LARGEST_LOG_R = 7.0
@@ -35,27 +35,30 @@ FIELDS = [("Ng", "uniform N g", "I_fit", "Bagnold fit"),
            "fit of the article's printed form")]
 
 
-def window_of(r):
-    """(start, end) of the measurement in s of flow from rest, or None for a steady case."""
-    if r.get("measurement_start") != "fixed":
-        return None
-    return (round(r["steady_time"], 3), round(r["flow_time"], 3))
-
-
 def in_field(r, scenario):
     return r.get("scenario") == scenario and (scenario == "Ng" or r.get("log_R_over_H0") == LARGEST_LOG_R)
 
 
 def series(rows, scenario):
-    """{label: {N: row}} for the steady cases and for each measurement window."""
+    """{window: {N: row}}: window None for the steady cases, else the fixed time the cases
+    were measured from (as they asked for it)."""
     out = {}
     for r in rows:
-        if not in_field(r, scenario) or not isinstance(r.get("N"), float):
-            continue
-        w = window_of(r)
-        label = "steady (detected)" if w is None else f"from rest, [{w[0]:g}, {w[1]:g}] s"
-        out.setdefault(label, {})[r["N"]] = r
+        if in_field(r, scenario) and isinstance(r.get("N"), float):
+            out.setdefault(measurement_window(r), {})[r["N"]] = r
     return out
+
+
+def label(window, cases):
+    """The window as measured: from the first sample at or after the time asked for to the end."""
+    if window is None:
+        return "steady (detected)"
+    r = next(iter(cases.values()))
+    return f"from rest, [{r['steady_time']:.3f}, {r['flow_time']:.3f}] s"
+
+
+def ordered(data):
+    return sorted(data, key=lambda w: (w is None, w or 0.0))
 
 
 def exponent_fits(expo, scenario, quantity):
@@ -68,16 +71,13 @@ def exponent_fits(expo, scenario, quantity):
     return out
 
 
-def label_start(label):
-    return None if label.startswith("steady") else float(label.split("[")[1].split(",")[0])
-
-
 def tables(steady_rows, protocol_rows, steady_expo, protocol_expo):
     lines = []
     for scenario, title, i_key, i_fit in FIELDS:
         data = series(steady_rows, scenario)
         data.update(series(protocol_rows, scenario))
-        labels = sorted(data, key=lambda s: (label_start(s) is None, label_start(s) or 0))
+        windows = ordered(data)
+        labels = [label(w, data[w]) for w in windows]
         lines += [f"### {title}", "", f"I: {i_fit}; u(h): mean down-slope velocity of the top slab band [h - d, h]; "
                   "drift: the top layer's velocity's relative change over the window.", ""]
         lines.append("| N | " + " | ".join(f"I, {s}" for s in labels) + " | " +
@@ -87,29 +87,28 @@ def tables(steady_rows, protocol_rows, steady_expo, protocol_expo):
         for n in N_VALUES:
             cells = [f"{n:g}"]
             for key in (i_key, "surface_velocity"):
-                for s in labels:
-                    r = data[s].get(float(n))
+                for w in windows:
+                    r = data[w].get(float(n))
                     cells.append((with_error(r, key) or "-") if r else "not run yet")
-            for s in labels:
-                r = data[s].get(float(n))
+            for w in windows:
+                r = data[w].get(float(n))
                 d, e = (r.get("surface_velocity_drift"), r.get("surface_velocity_drift_error")) if r else (None, None)
                 cells.append(f"{100 * d:+.1f} +/- {100 * e:.1f}" if isinstance(d, float) and isinstance(e, float) else "-")
             lines.append("| " + " | ".join(cells) + " |")
         lines += ["", f"Exponents over N ({title}; the article: I ~ N^{STUDY_I_EXPONENT:.3f}, "
                   f"u(h) ~ N^{STUDY_U_EXPONENT:.3f}):", "",
                   "| measured | I ~ N^a | u(h) ~ N^b | from |", "|---|---|---|---|"]
-        for s in labels:
-            start = label_start(s)
-            expo = steady_expo if start is None else protocol_expo
-            rows = steady_rows if start is None else protocol_rows
-            i_fit = exponent_fits(expo, scenario, "I_fit").get(start)
-            u_fit = exponent_fits(expo, scenario, "surface_velocity").get(start)
+        for w, s in zip(windows, labels):
+            expo = steady_expo if w is None else protocol_expo
+            rows = steady_rows if w is None else protocol_rows
+            i_fit = exponent_fits(expo, scenario, "I_fit").get(w)
+            u_fit = exponent_fits(expo, scenario, "surface_velocity").get(w)
             if i_key == "I_fit":
                 a = exponent_text(i_fit) if i_fit else "needs 2 or more N"
             else:
                 a = exponent_of(rows, i_fit, i_key) if i_fit else "needs 3 or more N"
             b = exponent_text(u_fit) if u_fit else "needs 2 or more N"
-            lines.append(f"| {s} | {a} | {b} | {len(data[s])} values of N |")
+            lines.append(f"| {s} | {a} | {b} | {len(data[w])} values of N |")
         lines.append("")
     return "\n".join(lines)
 
@@ -128,9 +127,9 @@ def figure(steady_rows, protocol_rows, path):
     for ax, (scenario, title, i_key, i_fit) in zip(axes, FIELDS):
         data = series(steady_rows, scenario)
         data.update(series(protocol_rows, scenario))
-        labels = sorted(data, key=lambda s: (label_start(s) is None, label_start(s) or 0))
-        for k, s in enumerate(labels):
-            pts = sorted((n, r[i_key], r.get(i_key + "_error") or 0.0) for n, r in data[s].items()
+        for k, w in enumerate(ordered(data)):
+            s = label(w, data[w])
+            pts = sorted((n, r[i_key], r.get(i_key + "_error") or 0.0) for n, r in data[w].items()
                          if isinstance(r.get(i_key), float))
             if not pts:
                 continue

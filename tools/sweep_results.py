@@ -31,3 +31,12 @@ def read_results(folder):
                 row[k] = x
         out.append(row)
     return out
+
+
+def measurement_window(r):
+    """The fixed time case r was measured from, as it asked for it; None once steady (as
+    collect's fits group the cases)."""
+    if r.get("measurement_start") != "fixed":
+        return None
+    asked = r.get("measured_from_fixed_time")
+    return asked if isinstance(asked, float) else r.get("steady_time")

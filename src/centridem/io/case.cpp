@@ -158,7 +158,7 @@ const std::vector<Key>& schema() {
                      [](Case& c, double v) { c.run.steady_window = v; }));
     k.push_back(real("run.steady_tolerance", "-", 0.005, positive, "relative drift between windows that counts as steady",
                      [](Case& c, double v) { c.run.steady_tolerance = v; }));
-    k.push_back(real("run.steady_time", "s", 0.3, non_negative, "with run.steady = \"fixed\": when measuring starts",
+    k.push_back(real("run.steady_time", "s", 0.3, non_negative, "with run.steady = \"fixed\": when measuring starts, in s of flow (on the clock run.start_time continues)",
                      [](Case& c, double v) { c.run.steady_time = v; }));
     k.push_back(real("run.max_flow_time", "s", 2, positive, "longest flow before measuring anyway (reported as not steady)",
                      [](Case& c, double v) { c.run.max_flow_time = v; }));
@@ -334,7 +334,21 @@ double tc_lightest_pair(const Case& c) {
                                  contact::damping_ratio_from_restitution(c.material.restitution));
 }
 
-void check_consistency(const Case& c, const std::string& source) {
+// The rules of a clock that continues from a start state (run.start_time > 0): a fixed
+// measurement start not before it, a flow budget beyond it.
+void check_start_clock(const Case& c, const std::string& source) {
+  if (c.run.start_time <= 0) return;
+  if (c.run.steady == "fixed" && c.run.steady_time < c.run.start_time)
+    fail(source, "run.steady_time",
+         fmt::format("value {:g} is before run.start_time = {:g}: the start state has already flowed that long; "
+                     "allowed >= {:g}", c.run.steady_time, c.run.start_time, c.run.start_time));
+  if (c.run.steady == "detect" && c.run.max_flow_time <= c.run.start_time)
+    fail(source, "run.max_flow_time",
+         fmt::format("value {:g} is not after run.start_time = {:g}: the clock continues from the start state; "
+                     "allowed > {:g}", c.run.max_flow_time, c.run.start_time, c.run.start_time));
+}
+
+void check_consistency(const Case& c, const std::string& source, StartState start) {
   const double tc = tc_lightest_pair(c);
   if (c.run.dt > tc / 10)
     fail(source, "run.dt", fmt::format("value {:g} s is above t_c/10 = {:g} s (t_c = {:g} s for the lightest pair); "
@@ -356,7 +370,7 @@ void check_consistency(const Case& c, const std::string& source) {
       fail(source, key, fmt::format("file \"{}\" does not exist", path));
   if (!c.run.start_state.empty() && c.run.packing.empty())
     fail(source, "run.start_state", "needs run.packing too: H0 is measured on the settled packing");
-  if (c.run.start_time > 0 && c.run.start_state.empty())
+  if (c.run.start_time > 0 && c.run.start_state.empty() && start == StartState::as_given)
     fail(source, "run.start_time", fmt::format("value {:g} needs run.start_state: a flow from rest starts at 0", c.run.start_time));
   check_start_clock(c, source);
   if (c.domain.length_z_d < 2.5 || c.domain.length_x_d < 2.5)
@@ -365,18 +379,6 @@ void check_consistency(const Case& c, const std::string& source) {
 }
 
 }  // namespace
-
-void check_start_clock(const Case& c, const std::string& source) {
-  if (c.run.start_time <= 0) return;
-  if (c.run.steady == "fixed" && c.run.steady_time < c.run.start_time)
-    fail(source, "run.steady_time",
-         fmt::format("value {:g} is before run.start_time = {:g}: the start state has already flowed that long; "
-                     "allowed >= {:g}", c.run.steady_time, c.run.start_time, c.run.start_time));
-  if (c.run.steady == "detect" && c.run.max_flow_time <= c.run.start_time)
-    fail(source, "run.max_flow_time",
-         fmt::format("value {:g} is not after run.start_time = {:g}: the clock continues from the start state; "
-                     "allowed > {:g}", c.run.max_flow_time, c.run.start_time, c.run.start_time));
-}
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
@@ -414,7 +416,8 @@ std::string case_keys_markdown() {
   return s;
 }
 
-Case parse_case(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+Case parse_case(const std::string& text, const std::string& source, const std::vector<std::string>& overrides,
+                StartState start) {
   toml::table root;
   try {
     root = toml::parse(text, source);
@@ -447,16 +450,16 @@ Case parse_case(const std::string& text, const std::string& source, const std::v
       k->assign(c, value);
     }
   }
-  check_consistency(c, source);
+  check_consistency(c, source, start);
   return c;
 }
 
-Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides, StartState start) {
   std::ifstream in(file);
   if (!in) throw CaseError(fmt::format("{}: cannot read the case file", file.string()));
   std::stringstream buf;
   buf << in.rdbuf();
-  Case c = parse_case(buf.str(), file.string(), overrides);
+  Case c = parse_case(buf.str(), file.string(), overrides, start);
   c.file = file;
   return c;
 }

@@ -97,18 +97,16 @@ struct KeyInfo {
 const std::vector<KeyInfo>& case_keys();
 std::string case_keys_markdown();
 
+// Where a case's start state comes from: run.start_state as given, or a sweep's start_from,
+// which gives it only when the case runs (so run.start_time may be set without it).
+enum class StartState { as_given, from_sweep };
+
 // Reads, overrides (`section.key=value`, value in TOML syntax or a bare string) and
 // validates a case; throws CaseError on the first problem.
-Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {},
+               StartState start = StartState::as_given);
 Case parse_case(const std::string& toml_text, const std::string& source_name,
-                const std::vector<std::string>& overrides = {});
-
-// The rules of a clock that continues from a start state (run.start_time > 0): a fixed
-// measurement start not before it, a flow budget beyond it. load_case applies them, and
-// refuses run.start_time without run.start_state; a sweep, whose start_from gives the state
-// only when the case runs, checks the case with run.start_time = 0 and then calls this.
-// Throws CaseError naming `source` and the key.
-void check_start_clock(const Case&, const std::string& source);
+                const std::vector<std::string>& overrides = {}, StartState start = StartState::as_given);
 
 // The case as run, as TOML text (written beside every run's results).
 std::string case_to_toml(const Case&);

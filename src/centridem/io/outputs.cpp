@@ -97,6 +97,9 @@ nlohmann::json summary_json(const Case& c, const study::ChuteResult& r) {
   j["steady"] = c.run.steady == "detect" ? nlohmann::json(r.steady) : nlohmann::json(nullptr);
   j["measurement_start"] = study::measurement_start(c, r);
   j["measurement_start_text"] = study::measurement_start_text(c, r);
+  // The window as the case asked for it (steady_time is where it fell, on a sample): what
+  // cases measured alike share, for collect's fits.
+  j["measured_from_fixed_time"] = c.run.steady == "fixed" ? nlohmann::json(c.run.steady_time) : nlohmann::json(nullptr);
   j["steady_time"] = number(r.steady_time);
   j["flow_time"] = r.flow_time;
   j["settle_time"] = r.settle_time;

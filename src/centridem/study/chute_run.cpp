@@ -161,8 +161,10 @@ std::string measurement_start_text(const io::Case& c, const ChuteResult& r) {
                      : kind == "detected" ? fmt::format("steady (detected) at {:.4g} s of flow", r.steady_time)
                                           : fmt::format("NOT steady: max_flow_time reached at {:.4g} s of flow", r.steady_time);
   if (std::isfinite(r.surface_drift))
-    text += fmt::format(" (u(h) drifted {:+.1f}% +/- {:.1f}% while measured)", 100 * r.surface_drift,
-                        100 * r.surface_drift_error);
+    text += std::isfinite(r.surface_drift_error)
+                ? fmt::format(" (u(h) drifted {:+.1f}% +/- {:.1f}% while measured)", 100 * r.surface_drift,
+                              100 * r.surface_drift_error)
+                : fmt::format(" (u(h) drifted {:+.1f}% while measured)", 100 * r.surface_drift);
   return text;
 }
 
@@ -381,7 +383,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     scenario::apply_flow_field(s, c, r.H0);
     s.time = c.run.start_time;  // 0 unless a start state's flow goes on
     engine.refresh();
-    flow.h = r.H0;
+    // A flowing start is dilated above the settled packing: its first sample (already inside
+    // the measurement when that starts at once) takes the top layer at its own height.
+    flow.h = r.started_from_state ? snapshot_flow_height(c, s).h : r.H0;
   }
   r.omega = s.field.omega;
   r.R = s.field.rotating() ? r.H0 * std::exp(c.field.log_R_over_H0) : 0.0;

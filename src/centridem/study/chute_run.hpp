@@ -53,7 +53,7 @@ struct ChuteResult {
   bool packing_loaded = false;
   bool started_from_state = false;
   bool steady = false;         // the detector found the flow steady (never with run.steady = "fixed")
-  double steady_time = 0;      // s after the field was switched on: when the measurement started
+  double steady_time = 0;      // s of flow (the clock run.start_time continues): when the measurement started
   double flow_time = 0;        // s, total including measurement
   double omega = 0, R = 0;     // rad/s, m (rotating scenarios)
   double flowing_mass = 0;     // kg

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <tuple>
 #include <set>
 #include <sstream>
 
@@ -66,6 +67,19 @@ std::vector<std::pair<std::string, json>> summary_columns(const json& s) {
       for (const char* q : {"I", "I_error", "r2"})
         if (f.contains(q)) out.emplace_back(fmt::format("fit_{}_{}", m, q), f[q]);
     }
+  // Each I as it would be with the u* the reference study's figure captions write, without phi.
+  if (s.contains("phi_star") && s["phi_star"].is_number()) {
+    const double phi = s["phi_star"].get<double>();
+    std::vector<std::pair<std::string, json>> without_phi;
+    for (const auto& [k, v] : out) {
+      const bool error = k.ends_with("_error");
+      const std::string base = error ? k.substr(0, k.size() - 6) : k;
+      if (!v.is_number() || !(base == "I_fit" || (base.rfind("fit_", 0) == 0 && base.ends_with("_I")))) continue;
+      without_phi.emplace_back(base + "_u_star_without_phi" + (error ? "_error" : ""),
+                               theory::inertial_number_with_u_star_without_phi(v.get<double>(), phi));
+    }
+    out.insert(out.end(), without_phi.begin(), without_phi.end());
+  }
   return out;
 }
 
@@ -101,6 +115,15 @@ json power_law_json(const PowerLaw& p) {
 // (the study's Fig. 8 and 9).
 std::optional<io::Case> recorded_case(const json& s);
 
+// The fixed time a case was measured from (as it asked for it), -1 once steady: cases are
+// paired and fitted only with cases measured alike.
+double measurement_window(const json& s) {
+  if (s.value("measurement_start", "") != "fixed") return -1;
+  return s.contains("measured_from_fixed_time") && s["measured_from_fixed_time"].is_number()
+             ? s["measured_from_fixed_time"].get<double>()
+             : number_or_nan(s, "steady_time");
+}
+
 json exponents(const std::vector<Row>& rows, std::string& text) {
   struct Group {
     std::string scenario;
@@ -116,8 +139,7 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
     std::optional<double> log_R;
     if (scen != "Ng" && s.contains("log_R_over_H0") && s["log_R_over_H0"].is_number()) log_R = s["log_R_over_H0"].get<double>();
     std::optional<double> fixed_from;  // as the case asked for it: the start itself falls on a sample
-    if (s.value("measurement_start", "") == "fixed")
-      if (const auto c = recorded_case(s)) fixed_from = c->run.steady_time;
+    if (const double w = measurement_window(s); w >= 0) fixed_from = w;
     auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& x) {
       return x.scenario == scen && x.log_R == log_R && x.fixed_from == fixed_from;
     });
@@ -135,9 +157,11 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
     if (a.fixed_from != b.fixed_from) return a.fixed_from.value_or(-1) < b.fixed_from.value_or(-1);
     return a.log_R.value_or(-1) < b.log_R.value_or(-1);
   });
-  std::map<std::string, double> largest;
+  // The headline radius of each scenario and measurement window.
+  std::map<std::pair<std::string, double>, double> largest;
+  const auto window_of = [](const Group& g) { return g.fixed_from.value_or(-1); };
   for (const Group& g : groups) {
-    const auto [it, fresh] = largest.emplace(g.scenario, g.log_R.value_or(-1));
+    const auto [it, fresh] = largest.emplace(std::pair{g.scenario, window_of(g)}, g.log_R.value_or(-1));
     if (!fresh) it->second = std::max(it->second, g.log_R.value_or(-1));
   }
   json fits = json::array();
@@ -153,7 +177,7 @@ json exponents(const std::vector<Row>& rows, std::string& text) {
       const auto p = fit_power_law(g.N, y, qv == "I_fit" ? g.I_err : qv == "surface_velocity" ? g.u_err : std::vector<double>{});
       if (!p) continue;
       any = true;
-      const bool headline = g.log_R.value_or(-1) == largest[g.scenario];
+      const bool headline = g.log_R.value_or(-1) == largest[{g.scenario, window_of(g)}];
       json f = power_law_json(*p);
       f["quantity"] = q;
       f["scenario"] = g.scenario;
@@ -220,12 +244,23 @@ std::optional<io::Case> recorded_case(const json& s) {
 
 // Summaries written before the runs measured them get, from the case's own files and by the
 // same functions as the run:
+//  - measurement_start and measured_from_fixed_time from the recorded case; a fixed start
+//    also loses the "steady": true that older runs gave it (no test was made);
 //  - surface_velocity_drift (timeseries.csv, the samples from steady_time on);
 //  - body_force_ratio and mu_body from profiles.csv and the recorded case, at mid-box and the
 //    profiles' mean height and velocity (body_force_source "profiles"). The profiles leave out
 //    the parts of particles below the base's top, slow ones, so their mean velocity is 0.3-2%
 //    above the particles' own, and with Coriolis the ratio comes out high by up to ~0.1%.
 void add_missing_measurements(json& s, const fs::path& case_dir) {
+  if (!s.contains("measurement_start")) {
+    if (const auto c = recorded_case(s)) {
+      const bool fixed = c->run.steady == "fixed";
+      const bool steady = s.value("steady", false);
+      s["measurement_start"] = fixed ? "fixed" : steady ? "detected" : "max_flow_time";
+      s["measured_from_fixed_time"] = fixed ? json(c->run.steady_time) : json(nullptr);
+      if (fixed) s["steady"] = nullptr;
+    }
+  }
   if (!s.contains("surface_velocity_drift")) {
     const double t0 = number_or_nan(s, "steady_time"), dt = number_or_nan(s, "dt");
     if (const auto ts = read_csv_columns(case_dir / "timeseries.csv", {"t", "surface_velocity"});
@@ -274,8 +309,10 @@ void add_missing_measurements(json& s, const fs::path& case_dir) {
 //    that slow-down and for u(h)/u*.
 std::vector<std::map<std::string, json>> derived_columns(const std::vector<Row>& rows) {
   std::vector<std::map<std::string, json>> out(rows.size());
-  auto key_of = [](const json& s) { return std::pair{number_or_nan(s, "N"), number_or_nan(s, "log_R_over_H0")}; };
-  std::map<std::pair<double, double>, const json*> centrifugal;
+  auto key_of = [](const json& s) {
+    return std::tuple{number_or_nan(s, "N"), number_or_nan(s, "log_R_over_H0"), measurement_window(s)};
+  };
+  std::map<std::tuple<double, double, double>, const json*> centrifugal;
   for (const Row& r : rows)
     if (r.summary && r.summary->value("scenario", "") == "centrifugal") centrifugal[key_of(*r.summary)] = &*r.summary;
   for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -328,10 +365,10 @@ std::vector<std::map<std::string, json>> derived_columns(const std::vector<Row>&
 // measured e = -0.3 against the -0.5 that a constant I gives).
 json delta_u_decay(const std::vector<Row>& rows, const std::vector<std::map<std::string, json>>& derived,
                    std::string& text) {
-  std::map<double, std::tuple<std::vector<double>, std::vector<double>, std::vector<double>>> by_N;
+  std::map<std::pair<double, double>, std::tuple<std::vector<double>, std::vector<double>, std::vector<double>>> by_N;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     if (!rows[k].summary || !derived[k].count("delta_u_over_u_star")) continue;
-    auto& [x, y, e] = by_N[number_or_nan(*rows[k].summary, "N")];
+    auto& [x, y, e] = by_N[{number_or_nan(*rows[k].summary, "N"), measurement_window(*rows[k].summary)}];
     x.push_back(number_or_nan(*rows[k].summary, "R_over_h"));
     y.push_back(derived[k].at("delta_u_over_u_star").get<double>());
     e.push_back(derived[k].count("delta_u_over_u_star_error") ? derived[k].at("delta_u_over_u_star_error").get<double>()
@@ -339,7 +376,8 @@ json delta_u_decay(const std::vector<Row>& rows, const std::vector<std::map<std:
   }
   json fits = json::array();
   text += "delta_u/u* ~ (R/h)^e, Coriolis slow-down of the surface (the study: -0.3 measured, -0.5 at constant I):\n";
-  for (const auto& [N, xs] : by_N) {
+  for (const auto& [key, xs] : by_N) {
+    const auto& [N, window] = key;
     const auto& [x, y, e] = xs;
     const auto p = fit_power_law(x, y, e);
     if (!p) continue;
@@ -347,8 +385,10 @@ json delta_u_decay(const std::vector<Row>& rows, const std::vector<std::map<std:
     f["quantity"] = "delta_u_over_u_star";
     f["against"] = "R_over_h";
     f["N"] = N;
+    f["measured_from_fixed_time"] = window >= 0 ? json(window) : json(nullptr);
     fits.push_back(f);
-    text += fmt::format("  N = {:<6g} {}\n", N, format_fit(*p));
+    text += fmt::format("  N = {:<6g} {}{}\n", N, format_fit(*p),
+                        window >= 0 ? fmt::format("  (measured from {:g} s of flow, fixed)", window) : "");
   }
   if (fits.empty()) text += "  (no N has paired centrifugal and Coriolis cases at 2 or more radii)\n";
   return fits;
@@ -487,6 +527,10 @@ CollectSummary collect(const fs::path& dir) {
     }
   }
   out.cases = rows.size();
+  std::set<double> windows;
+  for (const Row& r : rows)
+    if (r.summary) windows.insert(measurement_window(*r.summary));
+  out.measurement_windows = windows.size();
   derived = derived_columns(rows);
   for (const auto& d : derived)
     for (const auto& [k, v] : d)

@@ -32,6 +32,8 @@ using theory::fit_power_law;
 
 struct CollectSummary {
   std::size_t cases = 0, ok = 0, failed = 0, missing = 0;
+  // Distinct ways the finished cases were measured: once steady, or from each fixed time.
+  std::size_t measurement_windows = 0;
   nlohmann::json exponents;
   std::string text;  // the exponents, as printed
 };

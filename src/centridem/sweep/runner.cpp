@@ -47,12 +47,15 @@ std::string read_text(const fs::path& p) {
 
 // The case as run, without the keys a sweep chooses per machine (threads, packing path) and
 // without its start: a start state only shortens the transient, which the steady-state
-// detector leaves out of the measurement.
+// detector leaves out of the measurement. A clock continued from the start (run.start_time)
+// does count: with a fixed measurement it says when the flow is measured. Its 0 is left out,
+// as cases written before the key had it.
 std::optional<std::string> comparable_case(const std::string& toml_text) {
   try {
     toml::table t = toml::parse(toml_text);
     if (auto* run = t["run"].as_table()) {
-      for (const char* key : {"threads", "packing", "start_state", "start_velocity_scale", "start_time"}) run->erase(key);
+      for (const char* key : {"threads", "packing", "start_state", "start_velocity_scale"}) run->erase(key);
+      if (run->get("start_time") && run->get("start_time")->value_or(0.0) == 0.0) run->erase("start_time");
     }
     std::ostringstream os;
     os << t;
@@ -238,7 +241,8 @@ Plan plan_sweep(const Sweep& s, const fs::path& dir, const PlanOptions& o) {
           b.log = dir / "packings" / ("packing-" + id + ".log");
           b.args = {"sweep-packing", s.base.string()};
           for (const auto& ov : sc.overrides) b.args.insert(b.args.end(), {"--set", ov});
-          b.args.insert(b.args.end(), {"--set", threads, "--out", packing.string()});
+          // A packing starts no clock: a continued case's run.start_time is not its business.
+          b.args.insert(b.args.end(), {"--set", "run.start_time=0", "--set", threads, "--out", packing.string()});
           index = static_cast<int>(packings.size());
           packings.push_back(std::move(b));
         }

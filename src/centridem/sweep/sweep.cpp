@@ -414,29 +414,10 @@ Sweep parse_sweep(const std::string& text, const fs::path& file) {
       continue;
     }
     try {
-      if (sc.start_from.empty()) {
-        sc.c = io::load_case(s.base, sc.overrides);
-      } else {
-        // The start state comes with the run, so the case is checked without the clock it
-        // would continue; then that clock, once the start is known to come.
-        std::vector<std::string> restarted = sc.overrides;
-        restarted.push_back("run.start_time=0");
-        sc.c = io::load_case(s.base, restarted);
-        const std::string key = "run.start_time=";
-        for (const std::string& o : sc.overrides) {
-          if (o.rfind(key, 0) != 0) continue;
-          const std::string value = o.substr(key.size());
-          std::optional<double> t;
-          try {
-            t = toml::parse("t = " + value)["t"].value<double>();
-          } catch (const toml::parse_error&) {
-          }
-          if (!t || !(*t >= 0))
-            throw io::CaseError(fmt::format("{}: run.start_time: value {} is not a number >= 0 (s)", s.base.string(), value));
-          sc.c.run.start_time = *t;
-        }
-        io::check_start_clock(sc.c, s.base.string());
-      }
+      // A start_from case gets its start state when it runs: a clock continued from it
+      // (run.start_time) is checked now all the same.
+      sc.c = io::load_case(s.base, sc.overrides,
+                           sc.start_from.empty() ? io::StartState::as_given : io::StartState::from_sweep);
     } catch (const io::CaseError& e) {
       errs.add(fmt::format("case {} ({})", sc.name, origin), e.what());
       continue;

@@ -108,6 +108,8 @@ double coriolis_velocity_scale(const FlowParams& p) { return p.omega * p.h * p.h
 
 double coriolis_ratio(const FlowParams& p) { return coriolis_velocity_scale(p) / u_star(p); }
 
+double inertial_number_with_u_star_without_phi(double I, double phi) { return I * std::sqrt(phi); }
+
 double froude_number(double mean_velocity, double u_star) { return mean_velocity / u_star; }
 
 std::string_view to_string(CoriolisModel m) {

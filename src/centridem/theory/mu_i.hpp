@@ -44,6 +44,12 @@ double coriolis_velocity_scale(const FlowParams& p);
 /// (1/3) I phi u_co/u* at the surface (dimensionless).
 double coriolis_ratio(const FlowParams& p);
 
+/// An I fitted with this module's u* (with phi, the reference study's Eq. 9) as it would be
+/// with u* = sqrt(g_eff h cos zeta), without phi (the captions of the study's Figs. 9-10):
+/// I sqrt(phi). The profiles are linear in I u*, so this is exact for the Bagnold form; for the
+/// Coriolis forms it leaves out the change of their (small) correction term.
+double inertial_number_with_u_star_without_phi(double I, double phi);
+
 /// Froude number Fr = <u> / u* (dimensionless); <u> the depth-averaged velocity over [0, h].
 double froude_number(double mean_velocity, double u_star);
 
