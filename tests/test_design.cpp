@@ -1,8 +1,9 @@
 // `centridem design` (study/design.hpp): every figure against a hand computation for one
 // typical beam centrifuge, the N <-> omega equivalence, the prototype scaling, each warning
 // just below and just above its threshold, the per-radius I(N) power-law fits from a
-// results.csv, their interpolation in R/h, the Coriolis model the sweep's profiles choose, and
-// bad inputs refused with a message naming the flag or key.
+// results.csv (without the rows measured from a fixed time), their interpolation in R/h, the
+// Coriolis model the sweep's profiles choose over the rows every model fits (a model short of
+// rows at a radius dropped), and bad inputs refused with a message naming the flag or key.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -598,21 +599,47 @@ const SyntheticRadius synthetic_radii[] = {
     {5, 200, {0.05, 0.05}, {0.05, 0.05}, {0.055, 0.06}, {0.048, 0.045}},
 };
 
-// The models' mean R^2 as given; a failed row (no I) is added, which the fits skip.
-std::string synthetic_results(double r2_local, double r2_article, double r2_column, const std::string& scenario) {
-  std::string csv = "case,scenario,N,log_R_over_H0,R_over_h,I_fit,fit_local_I,fit_local_r2,fit_article_I,"
-                    "fit_article_r2,fit_column_I,fit_column_r2\n";
+// What one row of a synthetic results.csv says beyond its N, radius and power laws.
+struct SyntheticRow {
+  std::string r2_local, r2_article, r2_column;  // "" for none
+  bool column_I = true;                         // false: fit_column_I empty
+  std::string measurement_start;                // "" and without the column: an older file
+};
+
+// The rows of synthetic_radii at synthetic_N (row 0 to 5 at R_c = 50, 6 to 11 at R_c = 200),
+// each completed by row_of(row); with a measurement_start column if `measurement_start`.
+std::string synthetic_csv(const std::function<SyntheticRow(int)>& row_of, const std::string& scenario,
+                          bool measurement_start = false) {
+  std::string csv = fmt::format("case,scenario,N,log_R_over_H0,R_over_h,I_fit,fit_local_I,fit_local_r2,fit_article_I,"
+                                "fit_article_r2,fit_column_I,fit_column_r2{}\n",
+                                measurement_start ? ",measurement_start" : "");
   int row = 0;
   for (const SyntheticRadius& g : synthetic_radii)
     for (double N : synthetic_N) {
+      const SyntheticRow extra = row_of(row);
       const double sign = row++ % 2 == 0 ? +1.0 : -1.0;
-      csv += fmt::format("c{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", row, scenario,
-                         N, g.log_R_over_H0, g.R_c * std::exp(0.02 * sign), g.I_fit.at(N), g.local.at(N),
-                         r2_local + 0.01 * sign, g.article.at(N), r2_article + 0.01 * sign, g.column.at(N),
-                         r2_column + 0.01 * sign);
+      csv += fmt::format("c{},{},{},{},{:.17g},{:.17g},{:.17g},{},{:.17g},{},{},{}{}\n", row, scenario, N,
+                         g.log_R_over_H0, g.R_c * std::exp(0.02 * sign), g.I_fit.at(N), g.local.at(N), extra.r2_local,
+                         g.article.at(N), extra.r2_article,
+                         extra.column_I ? fmt::format("{:.17g}", g.column.at(N)) : std::string(), extra.r2_column,
+                         measurement_start ? "," + extra.measurement_start : std::string());
     }
-  csv += "failed," + scenario + ",10,4,,,,,,,,\n";
   return csv;
+}
+
+std::string r2_text(double r2) { return fmt::format("{:.17g}", r2); }
+
+// The models' mean R^2 as given, alternating by +/-0.01 about it; a failed row (no I) is
+// added, which the fits skip.
+std::string synthetic_results(double r2_local, double r2_article, double r2_column, const std::string& scenario) {
+  return synthetic_csv(
+             [&](int row) {
+               const double sign = row % 2 == 0 ? +1.0 : -1.0;
+               return SyntheticRow{r2_text(r2_local + 0.01 * sign), r2_text(r2_article + 0.01 * sign),
+                                   r2_text(r2_column + 0.01 * sign), true, ""};
+             },
+             scenario) +
+         "failed," + scenario + ",10,4,,,,,,,,\n";
 }
 
 // The beam of docs/design.md with I from a synthetic results.csv, at the given N and depth.
@@ -738,12 +765,15 @@ TEST(DesignResults, CoriolisModelWithTheBestMeanR2) {
   expect_rel(article.coriolis_models[1].mean_r2, 0.97, 1e-12);
   expect_rel(article.coriolis_models[2].mean_r2, 0.96, 1e-12);
   EXPECT_EQ(article.coriolis_models[1].r2_rows, 12u);
+  // Every model has R^2 in every row: the compared rows are all 12, the compared means the own.
+  EXPECT_EQ(article.compared_rows, 12u);
+  for (const CoriolisModelFits& m : article.coriolis_models) expect_rel(m.compared_mean_r2, m.mean_r2, 1e-12);
   EXPECT_EQ(best_coriolis_model(article.coriolis_models)->model, theory::CoriolisModel::article);
   EXPECT_EQ(best_coriolis_model(fit_results_csv(dir / "local.csv", "", "--results").coriolis_models)->model,
             theory::CoriolisModel::local);
   // A model without finite R^2 is not a candidate; none at all: no choice.
   std::vector<CoriolisModelFits> models = article.coriolis_models;
-  models[1].mean_r2 = std::numeric_limits<double>::quiet_NaN();
+  models[1].compared_mean_r2 = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(best_coriolis_model(models)->model, theory::CoriolisModel::column);
   EXPECT_EQ(best_coriolis_model({}), nullptr);
 
@@ -756,7 +786,10 @@ TEST(DesignResults, CoriolisModelWithTheBestMeanR2) {
   expect_rel(j["coriolis_model_mean_r2_local"].get<double>(), 0.95, 1e-12);
   expect_rel(j["coriolis_model_fit_b"][0].get<double>(), 0.09, 1e-9);
   const std::string t = design_table(r);
-  for (const char* part : {"model fitting the simulated profiles best", "article", "0.9700 over 12 rows",
+  EXPECT_EQ(j["coriolis_models_compared_rows"], 12);
+  expect_rel(j["coriolis_model_compared_r2_column"].get<double>(), 0.96, 1e-12);
+  for (const char* part : {"model fitting the simulated profiles best",
+                           "over the 12 rows with every model's R^2: article 0.9700, local 0.9500, column 0.9600",
                            "opposite sign to the simulations'", "fit_article_I = a N^b at R/h = 50"})
     EXPECT_NE(t.find(part), std::string::npos) << part << " missing from\n" << t;
 
@@ -764,6 +797,189 @@ TEST(DesignResults, CoriolisModelWithTheBestMeanR2) {
   EXPECT_EQ(l.coriolis_model, theory::CoriolisModel::local);
   expect_rel(l.coriolis_model_I, log_linear_I({0.03, 0.08}, {0.05, 0.05}, 20, 4 / 0.037), 1e-9);
   EXPECT_EQ(design_table(l).find("opposite sign"), std::string::npos);
+}
+
+namespace {
+
+// Every row steady (measurement_start "detected"), the models' R^2 as in synthetic_results.
+SyntheticRow steady_row(int row) {
+  const double sign = row % 2 == 0 ? +1.0 : -1.0;
+  return {r2_text(0.95 + 0.01 * sign), r2_text(0.97 + 0.01 * sign), r2_text(0.96 + 0.01 * sign), true, "detected"};
+}
+
+const CoriolisModelFits* model_in(const SweepFits& s, theory::CoriolisModel m) {
+  const auto it = std::find_if(s.coriolis_models.begin(), s.coriolis_models.end(),
+                               [&](const CoriolisModelFits& f) { return f.model == m; });
+  return it == s.coriolis_models.end() ? nullptr : &*it;
+}
+
+std::string warning_text(const DesignReport& r, const std::string& code) {
+  const auto w = std::find_if(r.warnings.begin(), r.warnings.end(), [&](const DesignWarning& x) { return x.code == code; });
+  return w == r.warnings.end() ? std::string() : w->text;
+}
+
+}  // namespace
+
+// Rows measured from a fixed time are no steady flows: left out of the fits and the model
+// choice, counted, and warned about. Here two such rows at R_c = 50, with three times the
+// law's I at N = 20 and 50 and the local model's R^2 0.999, would change both.
+TEST(DesignResults, FixedStartRowsLeftOut) {
+  const fs::path dir = temp_dir("fixed-start");
+  const SyntheticRadius& g = synthetic_radii[0];
+  std::string csv = synthetic_csv(steady_row, "centrifugal+coriolis", true);
+  for (const double N : {20.0, 50.0})
+    csv += fmt::format("f{0},centrifugal+coriolis,{0},4,50,{1:.17g},{1:.17g},0.999,{2:.17g},0.5,{3:.17g},0.5,fixed\n", N,
+                       3 * g.I_fit.at(N), 3 * g.article.at(N), 3 * g.column.at(N));
+  write(dir / "results.csv", csv);
+  // Used, they would tilt the power law at R_c = 50: b = 0.08 becomes 0.254 ...
+  std::vector<double> N(std::begin(synthetic_N), std::end(synthetic_N)), I;
+  for (const double n : synthetic_N) I.push_back(g.I_fit.at(n));
+  N.insert(N.end(), {20.0, 50.0});
+  I.insert(I.end(), {3 * g.I_fit.at(20.0), 3 * g.I_fit.at(50.0)});
+  EXPECT_NEAR(fit_power_law(N, I).b, 0.2543, 1e-4);
+  // ... left out, the law is recovered exactly.
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  EXPECT_EQ(s.fixed_start_rows_left_out, 2u);
+  EXPECT_EQ(s.unsteady_rows, 0u);
+  ASSERT_EQ(s.I_fit.size(), 2u);
+  EXPECT_EQ(s.I_fit[0].fit.points, 6u);
+  expect_rel(s.I_fit[0].fit.a, 0.03, 1e-9);
+  expect_rel(s.I_fit[0].fit.b, 0.08, 1e-9);
+  // The model choice on the 12 steady rows: article 0.97 (local 0.95; with the fixed rows
+  // local would have (12 x 0.95 + 2 x 0.999)/14 = 0.957 and the article (12 x 0.97 + 2 x 0.5)/14 = 0.903).
+  EXPECT_EQ(s.compared_rows, 12u);
+  expect_rel(model_in(s, theory::CoriolisModel::local)->compared_mean_r2, 0.95, 1e-12);
+  EXPECT_EQ(model_in(s, theory::CoriolisModel::article)->r2_rows, 12u);
+
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  expect_rel(r.in.inertial_number, log_linear_I({0.03, 0.08}, {0.05, 0.05}, 20, 4 / 0.037), 1e-9);
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::article);
+  expect_mentions(warning_text(r, "results-not-steady-rows-left-out"),
+                  {"2 rows", "measured from a fixed time", "measurement_start = fixed", "left out"});
+  EXPECT_FALSE(r.has_warning("results-unsteady-rows"));
+
+  // A number in measured_from_fixed_time says the same, without measurement_start.
+  write(dir / "fixed-from.csv", "N,I_fit,measured_from_fixed_time\n10,0.1,\n20,0.2,\n30,0.9,0.302\n");
+  const SweepFits from = fit_results_csv(dir / "fixed-from.csv", "", "--results");
+  EXPECT_EQ(from.fixed_start_rows_left_out, 1u);
+  EXPECT_EQ(from.I_fit[0].fit.points, 2u);
+  expect_rel(from.I_fit[0].fit.b, 1.0, 1e-12);  // I = 0.01 N through (10, 0.1) and (20, 0.2)
+}
+
+// A row that never became steady (max_flow_time reached) stays in, and is warned about; a
+// file without the column (older sweeps) gets neither warning.
+TEST(DesignResults, UnsteadyRowsKeptAndWarned) {
+  const fs::path dir = temp_dir("unsteady");
+  write(dir / "results.csv", synthetic_csv(
+                                 [](int row) {
+                                   SyntheticRow r = steady_row(row);
+                                   if (row == 7) r.measurement_start = "max_flow_time";
+                                   return r;
+                                 },
+                                 "centrifugal+coriolis", true));
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  EXPECT_EQ(s.unsteady_rows, 1u);
+  EXPECT_EQ(s.fixed_start_rows_left_out, 0u);
+  ASSERT_EQ(s.I_fit.size(), 2u);
+  EXPECT_EQ(s.I_fit[1].fit.points, 6u);
+  expect_rel(s.I_fit[1].fit.b, 0.05, 1e-9);
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  expect_mentions(warning_text(r, "results-unsteady-rows"), {"1 rows", "never became steady", "max_flow_time", "stay in"});
+  EXPECT_FALSE(r.has_warning("results-not-steady-rows-left-out"));
+
+  write(dir / "older.csv", synthetic_results(0.95, 0.97, 0.96, "centrifugal+coriolis"));
+  const DesignReport older = synthetic_beam(dir / "older.csv", 20);
+  EXPECT_FALSE(older.has_warning("results-unsteady-rows"));
+  EXPECT_FALSE(older.has_warning("results-not-steady-rows-left-out"));
+}
+
+// The models are compared on the rows where each candidate has an R^2. The article model has
+// R^2 0.97 only at R_c = 50, where the local model has 0.99; at R_c = 200 the local model has
+// 0.85. Over its own rows the article model is ahead (0.97 against (6 x 0.99 + 6 x 0.85)/12
+// = 0.92), over the 6 common rows the local model (0.99 against 0.97). The column model has
+// no R^2 at all: no candidate.
+TEST(DesignResults, ModelsComparedOnCommonRows) {
+  const fs::path dir = temp_dir("common-rows");
+  write(dir / "results.csv", synthetic_csv(
+                                 [](int row) {
+                                   return row < 6 ? SyntheticRow{"0.99", "0.97", "", true, ""}
+                                                  : SyntheticRow{"0.85", "", "", true, ""};
+                                 },
+                                 "centrifugal+coriolis"));
+  const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+  ASSERT_EQ(s.coriolis_models.size(), 3u);
+  const CoriolisModelFits &local = s.coriolis_models[0], &article = s.coriolis_models[1], &column = s.coriolis_models[2];
+  expect_rel(local.mean_r2, 0.92, 1e-12);
+  EXPECT_EQ(local.r2_rows, 12u);
+  expect_rel(article.mean_r2, 0.97, 1e-12);
+  EXPECT_EQ(article.r2_rows, 6u);
+  EXPECT_EQ(s.compared_rows, 6u);
+  expect_rel(local.compared_mean_r2, 0.99, 1e-12);
+  expect_rel(article.compared_mean_r2, 0.97, 1e-12);
+  EXPECT_EQ(column.r2_rows, 0u);
+  EXPECT_TRUE(std::isnan(column.compared_mean_r2));
+  EXPECT_EQ(best_coriolis_model(s.coriolis_models)->model, theory::CoriolisModel::local);
+
+  const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+  EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::local);
+  expect_rel(r.coriolis_model_I, log_linear_I({0.03, 0.08}, {0.05, 0.05}, 20, 4 / 0.037), 1e-9);
+  EXPECT_FALSE(r.has_warning("results-models-not-compared"));
+  const auto j = design_json(r);
+  EXPECT_EQ(j["coriolis_models_compared_rows"], 6);
+  expect_rel(j["coriolis_model_compared_r2_local"].get<double>(), 0.99, 1e-12);
+  expect_rel(j["coriolis_model_compared_r2_article"].get<double>(), 0.97, 1e-12);
+  EXPECT_TRUE(j["coriolis_model_compared_r2_column"].is_null());
+  expect_rel(j["coriolis_model_mean_r2"].get<double>(), 0.92, 1e-12);  // the chosen model's own rows
+  EXPECT_EQ(j["coriolis_model_r2_rows"], 12);
+  expect_rel(j["coriolis_model_mean_r2_article"].get<double>(), 0.97, 1e-12);
+  const std::string t = design_table(r);
+  for (const char* part : {"over the 6 rows with every model's R^2: local 0.9900, article 0.9700",
+                           "local 0.9200 (12 rows), article 0.9700 (6 rows)"})
+    EXPECT_NE(t.find(part), std::string::npos) << part << " missing from\n" << t;
+
+  // No row with both models' R^2: no fair comparison, the default local closed form, and a warning.
+  write(dir / "apart.csv", synthetic_csv(
+                               [](int row) {
+                                 return row < 6 ? SyntheticRow{"0.99", "", "", true, ""} : SyntheticRow{"", "0.97", "", true, ""};
+                               },
+                               "centrifugal+coriolis"));
+  const DesignReport apart = synthetic_beam(dir / "apart.csv", 20);
+  EXPECT_EQ(apart.in.sweep->compared_rows, 0u);
+  EXPECT_FALSE(apart.coriolis_model_fits);
+  EXPECT_EQ(apart.coriolis_model, theory::CoriolisModel::local);
+  expect_rel(apart.coriolis_model_I, apart.in.inertial_number, 1e-15);
+  EXPECT_TRUE(apart.has_warning("results-models-not-compared"));
+  EXPECT_EQ(design_json(apart)["coriolis_model_source"], "default: local (no row of results.csv has every model's R^2)");
+}
+
+// A model short of points at one radius leaves the choice, with a warning naming it and the
+// radius; the design goes on with the others. The column model's R^2 of 0.99 would win.
+TEST(DesignResults, ModelWithoutPointsAtOneRadius) {
+  const fs::path dir = temp_dir("model-dropped");
+  // Rows 6 to 11 are at R_c = 200: none of them, or one (row 6), with fit_column_I.
+  for (const int first_without : {6, 7}) {
+    write(dir / "results.csv", synthetic_csv(
+                                   [&](int row) {
+                                     return SyntheticRow{"0.95", "0.97", "0.99", row < first_without, ""};
+                                   },
+                                   "centrifugal+coriolis"));
+    const SweepFits s = fit_results_csv(dir / "results.csv", "", "--results");
+    ASSERT_EQ(s.dropped_coriolis_models.size(), 1u) << first_without;
+    EXPECT_EQ(s.dropped_coriolis_models[0].model, theory::CoriolisModel::column);
+    ASSERT_EQ(s.coriolis_models.size(), 2u);
+    EXPECT_EQ(model_in(s, theory::CoriolisModel::column), nullptr);
+    EXPECT_EQ(s.compared_rows, 12u);
+
+    const DesignReport r = synthetic_beam(dir / "results.csv", 20);
+    EXPECT_EQ(r.coriolis_model, theory::CoriolisModel::article);
+    expect_rel(r.coriolis_model_I, log_linear_I({0.035, 0.09}, {0.055, 0.06}, 20, 4 / 0.037), 1e-9);
+    ASSERT_TRUE(r.surface_velocity_coriolis_model);
+    const std::string text = warning_text(r, "results-model-dropped");
+    expect_mentions(text, {"the column model is left out of the Coriolis model choice", "fit_column_I",
+                           "log_R_over_H0 = 5"});
+    expect_mentions(text, {first_without == 6 ? "(R/h = 200): no usable rows" : "at least 2 points, got 1"});
+    EXPECT_TRUE(design_json(r)["coriolis_model_mean_r2_column"].is_null());
+  }
 }
 
 // PHYSICS.md section 6 at y* = 1: u(h) = (2/3)(I h/d) u* (1 -/+ (1/3) I phi u_co/u*), - for
@@ -843,6 +1059,13 @@ TEST(DesignResults, ClearErrors) {
   // The last row has no R_over_h, so it is left out beside the rows with one; log_R_over_H0 = 5 keeps one row.
   expect_mentions(error_of([&] { fit_results_csv(dir / "one-row-radius.csv", "", "--results"); }),
                   {"--results", "one-row-radius.csv", "I_fit", "log_R_over_H0 = 5", "at least 2 points, got 1"});
-  expect_mentions(error_of([&] { fit_results_csv(dir / "no-model-I.csv", "", "--results"); }),
-                  {"--results", "no-model-I.csv", "fit_local_I", "0 usable rows"});
+  // Rows left out for a fixed measurement start: the error says so.
+  write(dir / "all-fixed.csv", "N,I_fit,measurement_start\n10,0.1,fixed\n20,0.2,fixed\n30,0.3,detected\n");
+  expect_mentions(error_of([&] { fit_results_csv(dir / "all-fixed.csv", "", "--results"); }),
+                  {"--results", "all-fixed.csv", "1 usable rows of 3", "2 rows measured from a fixed time"});
+  // A model without usable I is no error: it leaves the model choice (DesignResults.ModelWithoutPointsAtOneRadius).
+  const SweepFits no_model_I = fit_results_csv(dir / "no-model-I.csv", "", "--results");
+  EXPECT_TRUE(no_model_I.coriolis_models.empty());
+  ASSERT_EQ(no_model_I.dropped_coriolis_models.size(), 1u);
+  expect_mentions(no_model_I.dropped_coriolis_models[0].reason, {"fit_local_I", "no usable rows of 2"});
 }

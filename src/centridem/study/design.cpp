@@ -196,6 +196,19 @@ void fit_lines(Line& line, const std::string& column, const InterpolatedI& f) {
   }
 }
 
+// Why the design's Coriolis model is the default, the constant-I local closed form.
+std::string default_coriolis_model_reason(const DesignInput& in) {
+  if (!in.sweep) return "no --results";
+  const SweepFits& s = *in.sweep;
+  if (s.coriolis_models.empty())
+    return s.dropped_coriolis_models.empty() ? "results.csv has no Coriolis fits"
+                                             : "no Coriolis model of results.csv is fitted at every radius";
+  if (std::none_of(s.coriolis_models.begin(), s.coriolis_models.end(),
+                   [](const CoriolisModelFits& m) { return m.r2_rows > 0; }))
+    return "results.csv has no finite R^2 of the Coriolis fits";
+  return "no row of results.csv has every model's R^2";
+}
+
 }  // namespace
 
 // ---- the design file -------------------------------------------------------------------
@@ -376,7 +389,7 @@ InterpolatedI interpolate_I(const std::vector<RadiusFit>& fits, double N, double
 const CoriolisModelFits* best_coriolis_model(const std::vector<CoriolisModelFits>& models) {
   const CoriolisModelFits* best = nullptr;
   for (const CoriolisModelFits& m : models)
-    if (std::isfinite(m.mean_r2) && (!best || m.mean_r2 > best->mean_r2)) best = &m;
+    if (std::isfinite(m.compared_mean_r2) && (!best || m.compared_mean_r2 > best->compared_mean_r2)) best = &m;
   return best;
 }
 
@@ -403,6 +416,7 @@ SweepFits fit_results_csv(const fs::path& file, const std::string& scenario, con
   const auto col_N = column({"N"}), col_I = column({"I_fit"});
   const auto col_scenario = column({"scenario", "field.scenario"});
   const auto col_R_over_h = column({"R_over_h"}), col_log_R = column({"log_R_over_H0", "field.log_R_over_H0"});
+  const auto col_start = column({"measurement_start"}), col_fixed_from = column({"measured_from_fixed_time"});
   if (!col_N || !col_I) {
     std::string cols;
     for (const auto& h : header) cols += (cols.empty() ? "" : ", ") + h;
@@ -429,80 +443,137 @@ SweepFits fit_results_csv(const fs::path& file, const std::string& scenario, con
                                I_col ? r2_name : I_name));
   }
 
-  std::vector<RadiusPoint> I_points;
-  std::vector<std::string> point_scenarios;  // of each of I_points
-  std::vector<std::vector<RadiusPoint>> model_points(model_columns.size());
-  std::vector<std::vector<double>> model_r2(model_columns.size());
+  // One data row as the fits see it.
+  struct Row {
+    RadiusPoint point;
+    std::string scenario, measurement_start;
+    std::vector<std::optional<double>> model_I, model_r2;  // per model_columns; positive I, finite R^2
+  };
+  std::vector<Row> used;
+  SweepFits out;
   std::size_t rows = 0;
   while (std::getline(in, line)) {
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     ++rows;
     const auto f = split_csv(t);
-    const auto field = [&](std::optional<std::size_t> col) {
-      return col && *col < f.size() ? to_number(f[*col]) : std::nullopt;
-    };
+    const auto text = [&](std::optional<std::size_t> col) { return col && *col < f.size() ? f[*col] : std::string(); };
+    const auto field = [&](std::optional<std::size_t> col) { return to_number(text(col)); };
     const auto positive = [&](std::optional<std::size_t> col) {
       const auto v = field(col);
       return v && *v > 0.0 ? v : std::nullopt;
     };
-    const std::string sc = col_scenario && *col_scenario < f.size() ? f[*col_scenario] : "";
-    if (!scenario.empty() && sc != scenario) continue;
+    Row row;
+    row.scenario = text(col_scenario);
+    if (!scenario.empty() && row.scenario != scenario) continue;
     const auto N = positive(col_N), I = positive(col_I);
     if (!N || !I) continue;  // a failed or unfinished case
-    RadiusPoint point{std::nullopt, 0.0, *N, *I};
+    row.measurement_start = text(col_start);
+    // Measured from a fixed time, the flow may still be accelerating: its I is no steady
+    // flow's, and a steady flow's I(N) is what the design needs.
+    if (row.measurement_start == "fixed" || field(col_fixed_from)) {
+      ++out.fixed_start_rows_left_out;
+      continue;
+    }
+    row.point = {std::nullopt, 0.0, *N, *I};
     if (const auto R_over_h = positive(col_R_over_h)) {
-      point.log_R_over_H0 = field(col_log_R);
-      if (!point.log_R_over_H0)
+      row.point.log_R_over_H0 = field(col_log_R);
+      if (!row.point.log_R_over_H0)
         fail(origin, fmt::format("\"{}\": data row {} has R_over_h {:g} but no log_R_over_H0", name, rows, *R_over_h));
-      point.R_over_h = *R_over_h;
+      row.point.R_over_h = *R_over_h;
     }
-    I_points.push_back(point);
-    point_scenarios.push_back(sc);
-    for (std::size_t m = 0; m < model_columns.size(); ++m) {
-      if (const auto model_I = positive(model_columns[m].I)) {
-        RadiusPoint p = point;
-        p.I = *model_I;
-        model_points[m].push_back(p);
-      }
-      if (const auto r2 = field(model_columns[m].r2)) model_r2[m].push_back(*r2);
+    for (const ModelColumns& m : model_columns) {
+      row.model_I.push_back(positive(m.I));
+      row.model_r2.push_back(field(m.r2));
     }
+    used.push_back(std::move(row));
   }
 
-  SweepFits out;
   // Rows without a radius (Ng) have no R/h to interpolate at: beside rows with one they are left out.
-  const auto without_radius = [](const RadiusPoint& p) { return !p.log_R_over_H0; };
-  const bool left_out = !std::all_of(I_points.begin(), I_points.end(), without_radius);
-  for (std::size_t i = 0; i < I_points.size(); ++i) {
-    if (left_out && without_radius(I_points[i])) ++out.rows_without_radius_left_out;
-    else if (col_scenario && std::find(out.scenarios.begin(), out.scenarios.end(), point_scenarios[i]) ==
-                                 out.scenarios.end())
-      out.scenarios.push_back(point_scenarios[i]);
+  const auto without_radius = [](const Row& r) { return !r.point.log_R_over_H0; };
+  if (!std::all_of(used.begin(), used.end(), without_radius))
+    out.rows_without_radius_left_out = std::erase_if(used, without_radius);
+  std::vector<RadiusPoint> I_points;
+  for (const Row& r : used) {
+    I_points.push_back(r.point);
+    if (col_scenario && std::find(out.scenarios.begin(), out.scenarios.end(), r.scenario) == out.scenarios.end())
+      out.scenarios.push_back(r.scenario);
+    if (r.measurement_start == "max_flow_time") ++out.unsteady_rows;
   }
-  if (left_out) {
-    std::erase_if(I_points, without_radius);
-    for (auto& points : model_points) std::erase_if(points, without_radius);
+  const std::string requirement = "needed at 2 or more distinct N at each radius";
+  try {
+    out.I_fit = fit_per_radius(I_points);
+  } catch (const std::invalid_argument& e) {
+    fail(origin, fmt::format("\"{}\": {} usable rows of {}{} for I_fit (N > 0 and I_fit > 0 {}{}): {}", name,
+                             I_points.size(), rows, scenario.empty() ? "" : " with scenario " + scenario, requirement,
+                             out.fixed_start_rows_left_out == 0
+                                 ? std::string()
+                                 : fmt::format("; {} rows measured from a fixed time (measurement_start = fixed) "
+                                               "were left out: no steady flows", out.fixed_start_rows_left_out),
+                             e.what()));
   }
-  const auto fit = [&](const std::vector<RadiusPoint>& points, const std::string& what) {
-    try {
-      return fit_per_radius(points);
-    } catch (const std::invalid_argument& e) {
-      fail(origin, fmt::format("\"{}\": {} usable rows of {}{} for {} (N > 0 and {} > 0 needed at 2 or more distinct N "
-                               "at each radius): {}", name, points.size(), rows,
-                               scenario.empty() ? "" : " with scenario " + scenario, what, what, e.what()));
-    }
-  };
-  out.I_fit = fit(I_points, "I_fit");
+
+  // Each model's I per radius. A model that cannot be fitted at one of I_fit's radii would
+  // be interpolated between other radii than I_fit: it leaves the choice, the others stay.
+  std::vector<std::vector<std::optional<double>>> candidate_r2;  // per candidate, per row used
   for (std::size_t m = 0; m < model_columns.size(); ++m) {
-    if (model_points[m].empty() && model_r2[m].empty()) continue;  // e.g. only cases without Coriolis
+    const std::string I_name = fmt::format("fit_{}_I", theory::to_string(model_columns[m].model));
+    std::vector<RadiusPoint> points;
     CoriolisModelFits fits;
     fits.model = model_columns[m].model;
-    fits.I = fit(model_points[m], fmt::format("fit_{}_I", theory::to_string(fits.model)));
-    fits.r2_rows = model_r2[m].size();
-    fits.mean_r2 = model_r2[m].empty() ? std::numeric_limits<double>::quiet_NaN()
-                                       : std::accumulate(model_r2[m].begin(), model_r2[m].end(), 0.0) /
-                                             static_cast<double>(model_r2[m].size());
+    std::vector<std::optional<double>> r2;
+    double r2_sum = 0.0;
+    for (const Row& r : used) {
+      if (r.model_I[m]) points.push_back({r.point.log_R_over_H0, r.point.R_over_h, r.point.N, *r.model_I[m]});
+      r2.push_back(r.model_r2[m]);
+      if (r.model_r2[m]) {
+        r2_sum += *r.model_r2[m];
+        ++fits.r2_rows;
+      }
+    }
+    if (points.empty() && fits.r2_rows == 0) continue;  // e.g. only cases without Coriolis
+    fits.mean_r2 = fits.r2_rows == 0 ? std::numeric_limits<double>::quiet_NaN()
+                                     : r2_sum / static_cast<double>(fits.r2_rows);
+    const auto drop = [&](const std::string& reason) {
+      out.dropped_coriolis_models.push_back(
+          {fits.model, fmt::format("{}: {} (N > 0 and {} > 0 {})", I_name, reason, I_name, requirement)});
+    };
+    if (points.empty()) {
+      drop(fmt::format("no usable rows of {}", used.size()));
+      continue;
+    }
+    try {
+      fits.I = fit_per_radius(points);
+    } catch (const std::invalid_argument& e) {
+      drop(e.what());
+      continue;
+    }
+    if (fits.I.size() < out.I_fit.size()) {
+      const auto missing = std::find_if(out.I_fit.begin(), out.I_fit.end(), [&](const RadiusFit& g) {
+        return std::none_of(fits.I.begin(), fits.I.end(),
+                            [&](const RadiusFit& h) { return h.log_R_over_H0 == g.log_R_over_H0; });
+      });
+      drop(fmt::format("at log_R_over_H0 = {:g} (R/h = {:.4g}): no usable rows", *missing->log_R_over_H0,
+                       missing->R_over_h));
+      continue;
+    }
+    if (fits.r2_rows > 0) candidate_r2.push_back(std::move(r2));
     out.coriolis_models.push_back(std::move(fits));
+  }
+
+  // The candidates compared on the same rows: on rows of their own a model could win by
+  // having left out the cases it fits worst.
+  std::vector<double> compared_sum(candidate_r2.size(), 0.0);
+  for (std::size_t i = 0; i < used.size() && !candidate_r2.empty(); ++i) {
+    if (!std::all_of(candidate_r2.begin(), candidate_r2.end(), [&](const auto& r2) { return r2[i].has_value(); }))
+      continue;
+    ++out.compared_rows;
+    for (std::size_t c = 0; c < candidate_r2.size(); ++c) compared_sum[c] += *candidate_r2[c][i];
+  }
+  if (out.compared_rows > 0) {
+    std::size_t c = 0;
+    for (CoriolisModelFits& fits : out.coriolis_models)
+      if (fits.r2_rows > 0) fits.compared_mean_r2 = compared_sum[c++] / static_cast<double>(out.compared_rows);
   }
   return out;
 }
@@ -719,6 +790,26 @@ DesignReport compute_design(const DesignInput& in) {
     warn("results-without-radius",
          fmt::format("{} rows of results.csv without a radius (no R_over_h, e.g. Ng) are left out of the I(N) fits: "
                      "beside the rows with one they have no R/h to be interpolated at", in.sweep->rows_without_radius_left_out));
+  if (in.sweep && in.sweep->fixed_start_rows_left_out > 0)
+    warn("results-not-steady-rows-left-out",
+         fmt::format("{} rows of results.csv measured from a fixed time (measurement_start = fixed) are left out of the "
+                     "I(N) fits and the model choice: their steadiness was never tested, the flow may still have been "
+                     "accelerating, and the design needs a steady flow's I", in.sweep->fixed_start_rows_left_out));
+  if (in.sweep && in.sweep->unsteady_rows > 0)
+    warn("results-unsteady-rows",
+         fmt::format("{} rows of results.csv used never became steady (measurement_start = max_flow_time: measured when "
+                     "the run's max_flow_time was reached); they stay in the I(N) fits, but their I may not be a steady "
+                     "flow's", in.sweep->unsteady_rows));
+  if (in.sweep)
+    for (const DroppedCoriolisModel& d : in.sweep->dropped_coriolis_models)
+      warn("results-model-dropped", fmt::format("the {} model is left out of the Coriolis model choice: {}",
+                                                theory::to_string(d.model), d.reason));
+  if (in.sweep && in.sweep->compared_rows == 0 &&
+      std::any_of(in.sweep->coriolis_models.begin(), in.sweep->coriolis_models.end(),
+                  [](const CoriolisModelFits& m) { return m.r2_rows > 0; }))
+    warn("results-models-not-compared",
+         "no row of results.csv used has a finite fit_<model>_r2 for every Coriolis model with one, so the models "
+         "cannot be compared on the same cases; the design's u(h) is the constant-I local closed form");
   return r;
 }
 
@@ -772,12 +863,19 @@ std::string design_table(const DesignReport& r) {
   const std::string model = std::string(theory::to_string(r.coriolis_model));
   const auto model_velocity = [&](const std::optional<double>& u) { return u ? num(*u) : std::string("none"); };
   if (r.coriolis_model_fits) {
-    std::string others;
-    for (const auto& m : in.sweep->coriolis_models)
-      if (m.model != r.coriolis_model) others += fmt::format(", {} {:.4f}", theory::to_string(m.model), m.mean_r2);
+    // The comparison's figures, the chosen model first; each model's own rows only if they differ.
+    std::string compared = fmt::format("{} {:.4f}", model, r.coriolis_model_fits->compared_mean_r2), own;
+    bool own_rows_differ = false;
+    for (const auto& m : in.sweep->coriolis_models) {
+      if (m.model != r.coriolis_model && std::isfinite(m.compared_mean_r2))
+        compared += fmt::format(", {} {:.4f}", theory::to_string(m.model), m.compared_mean_r2);
+      if (m.r2_rows == 0) continue;
+      own += fmt::format("{}{} {:.4f} ({} rows)", own.empty() ? "" : ", ", theory::to_string(m.model), m.mean_r2, m.r2_rows);
+      own_rows_differ = own_rows_differ || m.r2_rows != in.sweep->compared_rows;
+    }
     line("model fitting the simulated profiles best", model,
-         fmt::format("(mean R^2 {:.4f} over {} rows{})", r.coriolis_model_fits->mean_r2, r.coriolis_model_fits->r2_rows,
-                     others));
+         fmt::format("(mean R^2 over the {} rows with every model's R^2: {})", in.sweep->compared_rows, compared));
+    if (own_rows_differ) line("  mean R^2 of each model over its own rows", "", own);
     line(fmt::format("I of the {} model, fit_{}_I", model, model), num(r.coriolis_model_I),
          fmt::format("- ({})", interpolation_note(*r.coriolis_model_I_fit)));
     fit_lines(line, fmt::format("fit_{}_I", model), *r.coriolis_model_I_fit);
@@ -787,8 +885,7 @@ std::string design_table(const DesignReport& r) {
     s += fmt::format("  the models at the constant I = {:.4g} (I_fit, the local model's fitted I):\n", in.inertial_number);
   } else {
     line("model of the design's u(h)", model,
-         in.sweep ? "(results.csv has no Coriolis fits: the constant-I closed form)"
-                  : "(no --results: the constant-I closed form)");
+         fmt::format("({}: the constant-I closed form)", default_coriolis_model_reason(in)));
   }
   line("u(h), local model (closed form)", num(r.surface_velocity_coriolis),
        r.coriolis_model_fits && r.coriolis_model == theory::CoriolisModel::article
@@ -871,17 +968,22 @@ nlohmann::json design_json(const DesignReport& r) {
       r.surface_velocity_coriolis_ode ? number(*r.surface_velocity_coriolis_ode - r.surface_velocity) : nlohmann::json(nullptr);
   j["coriolis_surface_ratio"] = number(r.coriolis_surface_ratio);
   j["coriolis_model"] = theory::to_string(r.coriolis_model);
-  j["coriolis_model_source"] = r.coriolis_model_fits ? "results.csv: best mean R^2"
-                               : in.sweep            ? "default: local (results.csv has no Coriolis fits)"
-                                                     : "default: local (no --results)";
+  j["coriolis_model_source"] = r.coriolis_model_fits
+                                   ? std::string("results.csv: best mean R^2 over the rows with every model's R^2")
+                                   : fmt::format("default: local ({})", default_coriolis_model_reason(in));
   j["coriolis_model_mean_r2"] = r.coriolis_model_fits ? number(r.coriolis_model_fits->mean_r2) : nlohmann::json(nullptr);
   j["coriolis_model_r2_rows"] = r.coriolis_model_fits ? nlohmann::json(r.coriolis_model_fits->r2_rows) : nlohmann::json(nullptr);
+  j["coriolis_models_compared_rows"] = in.sweep ? nlohmann::json(in.sweep->compared_rows) : nlohmann::json(nullptr);
   for (const theory::CoriolisModel m : theory::all_coriolis_models) {
-    nlohmann::json mean = nullptr;
+    nlohmann::json mean = nullptr, compared = nullptr;
     if (in.sweep)
       for (const auto& fits : in.sweep->coriolis_models)
-        if (fits.model == m) mean = number(fits.mean_r2);
+        if (fits.model == m) {
+          mean = number(fits.mean_r2);
+          compared = number(fits.compared_mean_r2);
+        }
     j[fmt::format("coriolis_model_mean_r2_{}", theory::to_string(m))] = mean;
+    j[fmt::format("coriolis_model_compared_r2_{}", theory::to_string(m))] = compared;
   }
   j["coriolis_model_inertial_number"] = number(r.coriolis_model_I);
   put_fits(j, "coriolis_model_fit", r.coriolis_model_I_fit);

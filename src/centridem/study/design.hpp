@@ -118,29 +118,51 @@ struct CoriolisModelFits {
   theory::CoriolisModel model = theory::CoriolisModel::local;
   double mean_r2 = 0.0;       ///< mean of fit_<model>_r2 over the rows used where it is finite
   std::size_t r2_rows = 0;    ///< the rows in that mean
-  std::vector<RadiusFit> I;   ///< fit_<model>_I per radius
+  /// mean of fit_<model>_r2 over the rows where every candidate model's is finite
+  /// (SweepFits::compared_rows), the figure the models are compared by; NaN if the model is
+  /// no candidate (no finite R^2) or no row has every candidate's
+  double compared_mean_r2 = std::numeric_limits<double>::quiet_NaN();
+  std::vector<RadiusFit> I;   ///< fit_<model>_I per radius, at every radius of I_fit
 };
 
-/// The model whose profiles fit the simulations best: the largest finite mean R^2; nullptr
-/// if no model has one.
+/// The model whose profiles fit the simulations best: the largest finite compared_mean_r2;
+/// nullptr if no model has one.
 const CoriolisModelFits* best_coriolis_model(const std::vector<CoriolisModelFits>& models);
+
+/// A Coriolis model with R^2 values whose fit_<model>_I could not be fitted at every radius.
+struct DroppedCoriolisModel {
+  theory::CoriolisModel model = theory::CoriolisModel::local;
+  std::string reason;  ///< names the radius
+};
 
 /// What the design takes from a sweep's results.csv.
 struct SweepFits {
   std::vector<RadiusFit> I_fit;                     ///< column I_fit, per radius
-  std::vector<CoriolisModelFits> coriolis_models;  ///< the models with values, in all_coriolis_models order
+  /// the models fitted at every radius, in all_coriolis_models order: the candidates of the
+  /// model choice, those with a finite R^2
+  std::vector<CoriolisModelFits> coriolis_models;
+  std::vector<DroppedCoriolisModel> dropped_coriolis_models;  ///< left out of the model choice
+  std::size_t compared_rows = 0;  ///< rows used where every candidate's R^2 is finite
   std::vector<std::string> scenarios;  ///< distinct values of the scenario column among the rows used
   /// rows without a radius (Ng) left out because rows with one are used too (no R/h to place them at)
   std::size_t rows_without_radius_left_out = 0;
+  /// rows measured from a fixed time (measurement_start "fixed"), left out: no steady flow
+  std::size_t fixed_start_rows_left_out = 0;
+  /// rows used that never became steady (measurement_start "max_flow_time")
+  std::size_t unsteady_rows = 0;
 };
 
 /// Reads a sweep's results.csv: columns N and I_fit; R_over_h and log_R_over_H0 (or
 /// field.log_R_over_H0) for the radius of a case, which has one if its R_over_h is a positive
-/// number; fit_<model>_I and fit_<model>_r2 for the Coriolis models, optional as pairs. '#'
-/// lines are comments; rows whose N or I_fit is not a positive number (failed cases) are
-/// skipped. With a non-empty `scenario` only rows whose `scenario` (or `field.scenario`)
-/// column equals it. Throws io::CaseError naming `origin` and the file if it cannot be read,
-/// lacks a column (or half a pair), or a radius has too few usable rows.
+/// number; fit_<model>_I and fit_<model>_r2 for the Coriolis models, optional as pairs;
+/// measurement_start and measured_from_fixed_time, optional. '#' lines are comments; rows
+/// whose N or I_fit is not a positive number (failed cases) are skipped, and so are rows
+/// measured from a fixed time (measurement_start "fixed", or a number in
+/// measured_from_fixed_time), which are counted. With a non-empty `scenario` only rows whose
+/// `scenario` (or `field.scenario`) column equals it. A model whose fit_<model>_I has too few
+/// usable rows at some radius is dropped (dropped_coriolis_models). Throws io::CaseError
+/// naming `origin` and the file if it cannot be read, lacks a column (or half a pair), or a
+/// radius has too few usable rows for I_fit.
 SweepFits fit_results_csv(const std::filesystem::path& file, const std::string& scenario,
                           const std::string& origin);
 
