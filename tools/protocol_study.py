@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare_study import exponent_of, exponent_text, with_error  # noqa: E402
+from matplotlib.ticker import FormatStrFormatter, NullFormatter  # noqa: E402
 from sweep_results import measurement_window, read_results  # noqa: E402
 
 N_VALUES = [1, 2, 5, 10, 20, 50]
@@ -58,7 +59,7 @@ def label(window, cases):
 
 
 def ordered(data):
-    return sorted(data, key=lambda w: (w is None, w or 0.0))
+    return sorted(data, key=lambda w: (w is not None, w or 0.0))
 
 
 def exponent_fits(expo, scenario, quantity):
@@ -108,16 +109,23 @@ def tables(steady_rows, protocol_rows, steady_expo, protocol_expo):
             else:
                 a = exponent_of(rows, i_fit, i_key) if i_fit else "needs 3 or more N"
             b = exponent_text(u_fit) if u_fit else "needs 2 or more N"
-            lines.append(f"| {s} | {a} | {b} | {len(data[w])} values of N |")
+            n = len(data[w])
+            lines.append(f"| {s} | {a} | {b} | {n} value{'' if n == 1 else 's'} of N |")
         lines.append("")
     return "\n".join(lines)
 
 
 def stamp(rows):
     commits = sorted({r.get("git_commit") for r in rows if isinstance(r.get("git_commit"), str) and r.get("git_commit")})
-    host = platform.node() or "host"
+    cpu = platform.machine()
+    try:
+        models = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                  if line.startswith("model name")]
+        cpu = f"{models[0]}, {len(models)} vCPUs" if models else cpu
+    except OSError:
+        pass
     return (f"{datetime.date.today().isoformat()}, cases run by commit(s) {', '.join(c[:12] for c in commits) or '-'}, "
-            f"plotted on {host} ({platform.machine()})")
+            f"plotted on {platform.node() or 'a host'} ({cpu})")
 
 
 def figure(steady_rows, protocol_rows, path):
@@ -147,6 +155,12 @@ def figure(steady_rows, protocol_rows, path):
         ax.set_xlabel("N")
         ax.set_title(f"{title}\nI from the {i_fit}", fontsize=9)
         ax.legend(fontsize=7)
+    lo, hi = axes[0].get_ylim()
+    for ax in axes:  # plain numbers: the range is within a decade, where a log axis labels none
+        ax.set_yticks([t for t in (0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3) if lo <= t <= hi])
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.set_ylim(lo, hi)
     axes[0].set_ylabel("inertial number I")
     fig.suptitle("The article's protocol (from rest, fixed windows) against the steady flows", fontsize=10)
     fig.text(0.99, 0.005, stamp(protocol_rows), ha="right", va="bottom", fontsize=6, color="grey")
