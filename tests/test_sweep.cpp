@@ -601,7 +601,13 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   for (const auto& c : s.cases) {
     if (c.name == "lost" || c.name == "centrifugal_N20_L3") continue;
     const double N = c.c.field.N;
-    write_text(out / c.name / "summary.json", fake_summary(c.c, 0.2 * std::pow(N, 0.25), 0.01 * std::pow(N, 0.7)).dump(2));
+    auto summary = fake_summary(c.c, 0.2 * std::pow(N, 0.25), 0.01 * std::pow(N, 0.7));
+    // One as the first builds that said how a run was measured wrote it: without the time asked for.
+    if (c.name == "ng_N5") {
+      summary["measurement_start"] = "fixed";
+      summary["steady"] = nullptr;
+    }
+    write_text(out / c.name / "summary.json", summary.dump(2));
     write_text(out / c.name / "profiles.csv", "# test\ny,y_d,phi,ux,ux_ustar,ux_bagnold\n0,0,0.5,0,0,0\n1e-4,1,0.6,0.1,0.1,0.1\n");
   }
   sweep::write_failures(out, {{"lost", "case", "exploded, on purpose", "lost/run.log"}});
@@ -624,7 +630,11 @@ TEST(SweepCollect, ResultsExponentsFiguresAndReport) {
   // a fixed time, so collect says so and takes back their "steady": true.
   EXPECT_EQ(rows[0].at("measurement_start"), "fixed");
   EXPECT_EQ(rows[0].at("steady"), "");
-  EXPECT_EQ(std::stod(rows[0].at("measured_from_fixed_time")), io::load_case(source_dir / "examples/quick.toml").run.steady_time);
+  const double asked = io::load_case(source_dir / "examples/quick.toml").run.steady_time;
+  EXPECT_EQ(std::stod(rows[0].at("measured_from_fixed_time")), asked);
+  const auto ng5 = std::find_if(rows.begin(), rows.end(), [](const auto& r) { return r.at("case") == "ng_N5"; });
+  ASSERT_NE(ng5, rows.end());
+  EXPECT_EQ(std::stod(ng5->at("measured_from_fixed_time")), asked);
   // Each I also with the u* of the study's figure captions, without phi: I sqrt(phi*).
   EXPECT_DOUBLE_EQ(std::stod(rows[0].at("I_fit_u_star_without_phi")), 0.2 * std::pow(5.0, 0.25) * std::sqrt(0.58));
   EXPECT_DOUBLE_EQ(std::stod(rows[0].at("fit_bagnold_I_u_star_without_phi_error")),

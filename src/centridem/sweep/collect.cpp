@@ -244,21 +244,23 @@ std::optional<io::Case> recorded_case(const json& s) {
 
 // Summaries written before the runs measured them get, from the case's own files and by the
 // same functions as the run:
-//  - measurement_start and measured_from_fixed_time from the recorded case; a fixed start
-//    also loses the "steady": true that older runs gave it (no test was made);
+//  - measurement_start and measured_from_fixed_time from the recorded case (runs of the first
+//    builds that said how they were measured wrote only the former); a fixed start also
+//    loses the "steady": true that older runs gave it (no test was made);
 //  - surface_velocity_drift (timeseries.csv, the samples from steady_time on);
 //  - body_force_ratio and mu_body from profiles.csv and the recorded case, at mid-box and the
 //    profiles' mean height and velocity (body_force_source "profiles"). The profiles leave out
 //    the parts of particles below the base's top, slow ones, so their mean velocity is 0.3-2%
 //    above the particles' own, and with Coriolis the ratio comes out high by up to ~0.1%.
 void add_missing_measurements(json& s, const fs::path& case_dir) {
-  if (!s.contains("measurement_start")) {
+  if (!s.contains("measurement_start") || !s.contains("measured_from_fixed_time")) {
     if (const auto c = recorded_case(s)) {
       const bool fixed = c->run.steady == "fixed";
-      const bool steady = s.value("steady", false);
-      s["measurement_start"] = fixed ? "fixed" : steady ? "detected" : "max_flow_time";
+      if (!s.contains("measurement_start")) {
+        s["measurement_start"] = fixed ? "fixed" : s.value("steady", false) ? "detected" : "max_flow_time";
+        if (fixed) s["steady"] = nullptr;
+      }
       s["measured_from_fixed_time"] = fixed ? json(c->run.steady_time) : json(nullptr);
-      if (fixed) s["steady"] = nullptr;
     }
   }
   if (!s.contains("surface_velocity_drift")) {
