@@ -12,6 +12,7 @@ block-average standard error; an exponent's standard error of the slope from the
 """
 import datetime
 import json
+import math
 import platform
 import sys
 from pathlib import Path
@@ -22,7 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare_study import exponent_of, exponent_text, with_error  # noqa: E402
+from compare_study import exponent_of, exponent_text, slope, with_error  # noqa: E402
 from matplotlib.ticker import FormatStrFormatter, NullFormatter  # noqa: E402
 from sweep_results import measurement_window, read_results  # noqa: E402
 
@@ -111,8 +112,23 @@ def tables(steady_rows, protocol_rows, steady_expo, protocol_expo):
             b = exponent_text(u_fit) if u_fit else "needs 2 or more N"
             n = len(data[w])
             lines.append(f"| {s} | {a} | {b} | {n} value{'' if n == 1 else 's'} of N |")
+            if w is not None and 2 < n < len(data[None]):
+                # The steady flows over the same N as the window, so that both rest on the same points.
+                same = [data[None][k] for k in sorted(data[w]) if k in data[None]]
+                fit = [steady_exponent(same, key) for key in (i_key, "surface_velocity")]
+                lines.append(f"| steady, at the same {len(same)} N ({', '.join(f'{k:g}' for k in sorted(data[w]))}) "
+                             f"| {fit[0]} | {fit[1]} | the matrix |")
         lines.append("")
     return "\n".join(lines)
+
+
+def steady_exponent(rows, key):
+    """Least-squares exponent of key against N over the given cases, with its standard error."""
+    pts = [(r["N"], r[key]) for r in rows if isinstance(r.get(key), float) and r[key] > 0]
+    if len(pts) < 3:
+        return "needs 3 or more N"
+    b, err = slope([math.log(n) for n, _ in pts], [math.log(v) for _, v in pts])
+    return f"{b:.3f} +/- {err:.3f}"
 
 
 def stamp(rows):
