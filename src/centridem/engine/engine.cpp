@@ -238,7 +238,42 @@ void Engine::take_restored_history() {
   sys_.contact_history.clear();
 }
 
-void Engine::permute_particles(const std::vector<std::uint32_t>& order) { sys_.particles.permute(order); }
+void Engine::permute_particles(const std::vector<std::uint32_t>& order) {
+  sys_.particles.permute(order);
+  if (halo_) halo_->permuted(order);
+}
+
+// Per particle: one for its integration if it moves, and one per shortlist entry it is in
+// (the pair forces a step computes), from the current shortlists.
+std::vector<double> Engine::work_estimate() const {
+  const Particles& p = sys_.particles;
+  std::vector<double> work(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) work[i] = p.fixed[i] ? 0.0 : 1.0;
+  if (shortlist_x_.size() != p.size()) return work;
+  for (int t = 0; t < shortlist_team_; ++t) {
+    const ThreadForces& b = buffers_[t];
+    for (std::size_t k = 0; k < b.entries; ++k) {
+      work[b.owners[k]] += 1.0;
+      work[b.partners[k]] += 1.0;
+    }
+  }
+  return work;
+}
+
+void Engine::exchange_with_halo() {
+  migrated_ = halo_->migration_due(sys_.particles);
+  if (!migrated_) {
+    halo_->update_ghosts(sys_.particles);
+    return;
+  }
+  std::vector<contact::HistoryEntry> states = history();
+  halo_->migrate(sys_.particles, states, work_estimate());
+  sys_.contact_history = std::move(states);
+  wall_restored_.clear();  // history() had them
+  take_restored_history();
+  permute_particles(neighbors_.spatial_order(sys_.particles, sys_.box));
+  index_particles();
+}
 
 void Engine::carry_wall_history() {
   if (!sys_.law.has_history()) return;
@@ -451,7 +486,7 @@ void Engine::index_particles() {
   if (kernel_reads_spheres()) kernel::place_spheres(p, 0, p.size(), spheres_.data());
   fixed_.clear();
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.fixed[i]) fixed_.push_back(static_cast<std::uint32_t>(i));
+    if (particle_flags::is_base(p.fixed[i])) fixed_.push_back(static_cast<std::uint32_t>(i));
 }
 
 void Engine::reorder() {
@@ -498,11 +533,19 @@ Vec3 Engine::take_base_force_sum() {
 // one's only when it closes the run. Nothing reads the velocities in between.
 void Engine::advance(int t, int T, bool within_run, bool closes_run) {
   Particles& p = sys_.particles;
-  const Block b = block_of(p.size(), t, T);
+  Block b = block_of(p.size(), t, T);
   const double half_dt = 0.5 * sys_.dt;
   integrator::opening(p, sys_.field, sys_.box, sys_.dt, b.begin, b.end, within_run);
+  if (halo_) {
+    // Everything after reads the ghosts where their owners moved them; a migration changes
+    // the particles, and so the blocks.
+#pragma omp barrier
+#pragma omp single
+    exchange_with_halo();
+    b = block_of(p.size(), t, T);
+  }
   if (kernel_reads_spheres()) kernel::place_spheres(p, b.begin, b.end, spheres_.data());
-  const bool shortlisted = shortlist_x_.size() == p.size();
+  const bool shortlisted = shortlist_x_.size() == p.size() && !migrated_;
   if (shortlisted) {
     if (gather_layers_) clear_layers(t);
     drift_[t] = NeighborList::drift_since(p, sys_.box, shortlist_x_.data(), shortlist_y_.data(), shortlist_z_.data(),
@@ -529,6 +572,9 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
     rebuild_now_ = reorder_now || list_team_ != T || !shortlisted;
     const NeighborList::Drift drift = merged_drift();
     shortlist_now_ = rebuild_now_ || NeighborList::may_have_closed(drift, shortlist_margin_, 0, neighbors_.largest_radius());
+    // The processes of a split make their shortlists and lists at the same steps: the steps
+    // that make them cost several others, and one process's would hold up all the others.
+    if (halo_) shortlist_now_ = halo_->anywhere(shortlist_now_);
     wall_approach_.resize(sys_.walls.size());
     for (std::size_t k = 0; k < sys_.walls.size(); ++k)
       wall_approach_[k] = shortlisted ? approach(drift, sys_.walls[k].normal) : NeighborList::Drift::inf;
@@ -550,8 +596,11 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
     sys_.time += sys_.dt;
     ++sys_.step;
     carry_wall_history();
-    if (shortlist_now_) carry_history();
-    else carried_.release();  // needed only while shortlists are made
+    if (shortlist_now_) {
+      if (!migrated_) carry_history();  // a migration's are already carried
+    } else {
+      carried_.release();  // needed only while shortlists are made
+    }
   }
   if (shortlist_now_ && !rebuild_now_) {
     // New shortlists need a list that holds every pair within the margin now. The list's
@@ -562,16 +611,22 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
 #pragma omp single
     {
       rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+      if (halo_) rebuild_now_ = halo_->anywhere(rebuild_now_);
       list_profile_ = rebuild_now_ ? NeighborList::profile_of(merged_layers(T)) : NeighborList::Profile{};
       list_field_.resize(p.size());
       list_field_.lipschitz = list_profile_.lipschitz;
+      profile_test_ = rebuild_now_ && !list_profile_.empty();
+      if (halo_ && rebuild_now_) profile_test_ = halo_->anywhere(profile_test_);
     }
-    if (rebuild_now_ && !list_profile_.empty()) {
+    if (profile_test_) {
       neighbors_.evaluate_at_build(list_profile_, b.begin, b.end, list_field_);
       drift_[t] = neighbors_.drift(p, sys_.box, b.begin, b.end, &list_field_);
 #pragma omp barrier
 #pragma omp single
-      rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+      {
+        rebuild_now_ = neighbors_.stale(merged_drift(), shortlist_margin_);
+        if (halo_) rebuild_now_ = halo_->anywhere(rebuild_now_);
+      }
     }
   }
   if (rebuild_now_) rebuild_neighbors(t, T);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "centridem/engine/contact_history.hpp"
+#include "centridem/engine/halo.hpp"
 #include "centridem/engine/pair_kernel.hpp"
 #include "centridem/engine/system.hpp"
 #include "centridem/neighbor/neighbor_list.hpp"
@@ -37,6 +38,10 @@ class Engine {
   // contacts' states are kept by particle id, so a pair's survives the others' removal
   // (Particles::erase) and the reordering that closes the gaps.
   void refresh();
+  // Makes this engine one process's part of a domain split (nullptr: the whole system, the
+  // default): every step then exchanges with the other processes through `halo` after the
+  // particles moved. The halo outlives the engine or is unset first.
+  void set_halo(Halo* halo) { halo_ = halo; }
   void step();
   void run(long long steps);
   // Sorts the particles in space and rebuilds the list; forces stay valid (they move with
@@ -106,6 +111,10 @@ class Engine {
   void carry_history();
   void take_restored_history();
   void permute_particles(const std::vector<std::uint32_t>& order);
+  // A split's exchange of the step (set_halo): the ghosts anew, or a migration, after which
+  // the list, the shortlists and the states carried between them are made anew.
+  void exchange_with_halo();
+  std::vector<double> work_estimate() const;
   void sum_forces(int t, std::size_t begin, std::size_t end, bool update);
   int prepare_team();
   NeighborList::Layers merged_layers(int T) const;
@@ -171,13 +180,15 @@ class Engine {
   };
 
   System& sys_;
+  Halo* halo_ = nullptr;
+  bool migrated_ = false;  // this step's exchange moved particles between processes
   NeighborList neighbors_;
   std::vector<double> pair_damping_scale_;  // per list entry: contact::damping_scale (kg/s)
   // Every particle's centre and radius at the current positions, as the kernel reads them:
   // each thread places its block after moving it, and a reordering places them all. Only
   // when the kernel's variant reads them (kernel::reads_spheres).
   std::vector<kernel::Sphere> spheres_;
-  std::vector<std::uint32_t> fixed_;  // the fixed particles, in increasing order
+  std::vector<std::uint32_t> fixed_;  // the base's particles (ghosts or not), in increasing order
   std::vector<ThreadForces> buffers_;
   std::vector<NeighborList::Drift> drift_;  // per thread: its block's, since the shortlists or the list
   // Per thread: its block's displacements by layer of height, gathered with its drift every
@@ -210,6 +221,7 @@ class Engine {
   int list_team_ = 0;        // threads that built the list (and set the buffers' spans)
   // This step's decisions, shared by the team: the list, the shortlists.
   bool rebuild_now_ = false, shortlist_now_ = false;
+  bool profile_test_ = false;  // whether the list's profile is tried before a rebuild
   Vec3 base_force_sum_{};    // N, over the steps since the last take_base_force_sum()
   // Contact history: the states between two shortlists, sorted by key; the team that made
   // the current shortlists; per wall and particle the wall contact's state and the force

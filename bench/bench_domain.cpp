@@ -1,0 +1,110 @@
+// Times the engine's step loop split over the processes of mpirun (parallel/domain.hpp), from
+// a flowing state of the study as bench_from_state does:
+//
+//   mpirun -np P build/bench_domain STATE [STEPS [REPEATS [KEY=VALUE...]]]
+//   OMP_NUM_THREADS=1 mpirun -np 2 build/bench_domain docs/results/paper/ng_N50/state.bin 2000 3
+//
+// The case, PACKING and the overrides are bench_from_state's. Process 0 prints one line per
+// repeat (wall time of Engine::run between two barriers):
+//   processes P bricks AxBxC ns_per_particle_step V ghosts G migrations M rebalances R
+//   imbalance I ghost_bytes_per_step B ghost_messages_per_step N migration_bytes_per_step Q
+//   bytes_per_particle H
+// G: ghosts over all processes per flowing particle; B, N, Q: per process and step, the
+// largest process's; H: the heap of all processes' Systems and Engines after the run per
+// particle (base included), from glibc's counts as bench_from_state's.
+#include <malloc.h>
+#include <mpi.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "centridem/engine/engine.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/parallel/domain.hpp"
+#include "centridem/scenario/chute.hpp"
+
+namespace {
+std::size_t heap_bytes() {
+  const struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+double largest(double v) {
+  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return v;
+}
+double total(double v) {
+  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  return v;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace centridem;
+  MPI_Init(&argc, &argv);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  int status = 0;
+  try {
+    if (argc < 2) throw std::invalid_argument("usage: bench_domain STATE [STEPS [REPEATS [KEY=VALUE...]]]");
+    const long long steps = argc > 2 ? std::stoll(argv[2]) : 1500;
+    const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
+    if (steps <= 0 || repeats <= 0) throw std::invalid_argument("STEPS and REPEATS must be positive");
+    std::vector<std::string> sets = {"field.N=50"};
+    for (int a = 4; a < argc; ++a) sets.emplace_back(argv[a]);
+    const io::Case c = io::parse_case("", "bench_domain", sets);
+    const char* packing = std::getenv("PACKING");
+    System start = scenario::build_chute(c);
+    scenario::load_packing(start, packing ? packing : CENTRIDEM_SOURCE_DIR "/docs/results/paper/packings/packing-b6304f3cf084a659.bin");
+    const double H0 = bench::flow_height(c, start);
+    scenario::load_packing(start, argv[1]);
+    scenario::apply_flow_field(start, c, H0);
+    const double flowing = static_cast<double>(start.particles.flowing_count());
+    const double skin = c.run.skin_d * c.material.diameter;
+    for (int r = 0; r < repeats; ++r) {
+      const std::size_t heap_before = heap_bytes();
+      parallel::Domain domain(MPI_COMM_WORLD, start, skin);
+      System s = domain.local_system(start);
+      Engine engine(s, skin);
+      engine.set_halo(&domain);
+      engine.reorder();
+      const parallel::ExchangeCounts before = domain.counts();
+      MPI_Barrier(MPI_COMM_WORLD);
+      const double t0 = MPI_Wtime();
+      engine.run(steps);
+      MPI_Barrier(MPI_COMM_WORLD);
+      const double seconds = MPI_Wtime() - t0;
+      const parallel::ExchangeCounts& after = domain.counts();
+      const double heap = total(static_cast<double>(heap_bytes() - heap_before));
+      const double ghosts = total(static_cast<double>(domain.ghost_count()));
+      const double per_step = 1.0 / static_cast<double>(steps);
+      const double ghost_bytes = largest((after.ghost_bytes - before.ghost_bytes) * per_step);
+      const double ghost_messages = largest((after.ghost_messages - before.ghost_messages) * per_step);
+      const double migration_bytes = largest((after.migration_bytes - before.migration_bytes) * per_step);
+      const auto& n = domain.bricks().count;
+      if (rank == 0)
+        std::printf("processes %d bricks %dx%dx%d ns_per_particle_step %.2f ghosts %.3f migrations %lld rebalances %lld "
+                    "imbalance %.3f ghost_bytes_per_step %.0f ghost_messages_per_step %.2f migration_bytes_per_step %.0f "
+                    "bytes_per_particle %.0f\n",
+                    size, n[0], n[1], n[2], 1e9 * seconds / (static_cast<double>(steps) * flowing), ghosts / flowing,
+                    after.migrations - before.migrations, after.rebalances - before.rebalances, domain.imbalance(),
+                    ghost_bytes, ghost_messages, migration_bytes, heap / static_cast<double>(start.particles.size()));
+      std::fflush(stdout);
+      MPI_Barrier(MPI_COMM_WORLD);
+      std::fprintf(stderr, "  process %d: %zu particles (%zu ghosts) test %.3f s update %.3f s migrations %.3f s of %.3f s\n", rank,
+                   s.particles.size(), domain.ghost_count(), after.test_seconds - before.test_seconds,
+                   after.update_seconds - before.update_seconds, after.migration_seconds - before.migration_seconds, seconds);
+      engine.set_halo(nullptr);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_domain (process %d): %s\n", rank, e.what());
+    status = 1;
+    MPI_Abort(MPI_COMM_WORLD, 1);
+  }
+  MPI_Finalize();
+  return status;
+}

@@ -1,0 +1,61 @@
+#pragma once
+// How a domain split cuts the box: a grid of bricks, count[a] along each axis a, bounded by
+// planes that need not be evenly spaced (they move to balance the work). Pure geometry: which
+// brick holds a point, which bricks' halos reach it; parallel/domain.hpp does the messages.
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "centridem/core/box.hpp"
+
+namespace centridem::parallel {
+
+struct Bricks {
+  std::array<int, 3> count{1, 1, 1};
+  // Per axis, count[a] + 1 planes (m), increasing: brick k spans [bounds[k], bounds[k+1]).
+  // Along a periodic axis the last is the first plus the box's length, and the last brick
+  // goes round through the periodic face; along a bounded axis the outer two are -inf and
+  // +inf, so that every point is in a brick.
+  std::array<std::vector<double>, 3> bounds;
+  Box box;
+
+  int size() const { return count[0] * count[1] * count[2]; }
+  int rank_of(const std::array<int, 3>& brick) const { return (brick[0] * count[1] + brick[1]) * count[2] + brick[2]; }
+  std::array<int, 3> brick_of_rank(int rank) const {
+    return {rank / (count[1] * count[2]), rank / count[2] % count[1], rank % count[2]};
+  }
+  // The brick along axis a that holds coordinate v.
+  int index_along(int a, double v) const;
+  // The rank whose brick holds point p.
+  int owner(const Vec3& p) const {
+    return rank_of({index_along(0, p.x), index_along(1, p.y), index_along(2, p.z)});
+  }
+  // How far coordinate v is from brick k along axis a (0 inside), through the periodic face
+  // where there is one.
+  double distance_along(int a, int k, double v) const;
+  // How far v is from the nearest plane between two bricks along axis a (infinite if none).
+  double distance_to_cut(int a, double v) const;
+  // Appends to `ranks` every rank other than `self` whose brick, widened by `reach` on every
+  // side, holds p (each once, in increasing order).
+  void ranks_reaching(const Vec3& p, double reach, int self, std::vector<int>& ranks) const;
+  // The axes that are cut (count above one).
+  std::vector<int> cut_axes() const;
+};
+
+// The grid for `processes` bricks over `box` whose cuts have the least area (the ghosts'
+// volume), among those whose bricks are at least `min_thickness` thick; `extent` is the
+// particles' extent (m) along each axis (a bounded axis is cut across the particles, not the
+// box). Evenly spaced planes; throws std::invalid_argument if no grid fits.
+Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& hi, double min_thickness);
+
+// count[a] bricks along each axis a, evenly spaced over the box (periodic axes) or over the
+// particles' extent [lo, hi] (bounded ones, whose outer bricks reach to infinity).
+Bricks even_bricks(const std::array<int, 3>& count, const Box& box, const Vec3& lo, const Vec3& hi);
+
+// Planes along axis a of `bricks` at the quantiles of a histogram of the work along it:
+// `histogram` holds the work of bins of equal width from `lo` (m) to `hi`; brick k gets the
+// work between the quantiles k / count and (k + 1) / count. Planes keep at least
+// `min_thickness` between them.
+void place_planes(Bricks& bricks, int a, const std::vector<double>& histogram, double lo, double hi, double min_thickness);
+
+}  // namespace centridem::parallel

@@ -1,0 +1,468 @@
+#include "centridem/parallel/domain.hpp"
+
+#ifdef CENTRIDEM_HAVE_MPI
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace centridem::parallel {
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+constexpr int ghost_tag = 29;
+// A particle on the wire: position, velocity, spin, radius, mass, inverse mass and inertia,
+// id and flags (both exact in a double).
+constexpr int record_words = 15;
+// A ghost's update: position, velocity, spin.
+constexpr int update_words = 9;
+// A contact state on the wire: spring and rolling spring (the key travels apart, as an integer).
+constexpr int state_words = 6;
+
+double component(const Vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+double coordinate(const Particles& p, std::size_t i, int a) { return a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i]; }
+
+void pack(const Particles& p, std::size_t i, std::vector<double>& out) {
+  out.insert(out.end(), {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], p.radius[i], p.mass[i],
+                         p.inv_mass[i], p.inv_inertia[i], static_cast<double>(p.id[i]), static_cast<double>(p.fixed[i])});
+}
+
+void append(Particles& p, const double* r, std::uint8_t extra_flags) {
+  for (auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz}) v->push_back(*r++);
+  for (auto* v : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz}) v->push_back(0.0);
+  for (auto* v : {&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia}) v->push_back(*r++);
+  p.id.push_back(static_cast<std::uint32_t>(r[0]));
+  p.fixed.push_back(static_cast<std::uint8_t>(static_cast<std::uint8_t>(r[1]) | extra_flags));
+}
+
+bool owned(const Particles& p, std::size_t i) { return !particle_flags::is_ghost(p.fixed[i]); }
+// The work of particle i: the engine's estimate if it gave one, else two for a free particle
+// and one for a fixed one.
+double work_of(const Particles& p, const std::vector<double>& work, std::size_t i) {
+  return i < work.size() ? work[i] : p.fixed[i] ? 1.0 : 2.0;
+}
+
+// Alltoallv of a vector per destination, flattened: what each process sent here, by source.
+template <class T>
+std::vector<std::vector<T>> all_to_all(MPI_Comm comm, const std::vector<std::vector<T>>& out, MPI_Datatype type,
+                                       ExchangeCounts* counts = nullptr) {
+  const int P = static_cast<int>(out.size());
+  std::vector<int> send_counts(P), receive_counts(P), send_offsets(P), receive_offsets(P);
+  for (int r = 0; r < P; ++r) send_counts[r] = static_cast<int>(out[r].size());
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, comm);
+  std::vector<T> flat;
+  for (int r = 0; r < P; ++r) {
+    send_offsets[r] = static_cast<int>(flat.size());
+    flat.insert(flat.end(), out[r].begin(), out[r].end());
+    if (counts && send_counts[r] > 0) {
+      counts->migration_bytes += static_cast<double>(send_counts[r] * sizeof(T));
+      counts->migration_messages += 1;
+    }
+  }
+  int total = 0;
+  for (int r = 0; r < P; ++r) {
+    receive_offsets[r] = total;
+    total += receive_counts[r];
+  }
+  std::vector<T> in(static_cast<std::size_t>(total));
+  MPI_Alltoallv(flat.data(), send_counts.data(), send_offsets.data(), type, in.data(), receive_counts.data(),
+                receive_offsets.data(), type, comm);
+  std::vector<std::vector<T>> by_source(P);
+  for (int r = 0; r < P; ++r)
+    by_source[r].assign(in.begin() + receive_offsets[r], in.begin() + receive_offsets[r] + receive_counts[r]);
+  return by_source;
+}
+
+double largest_radius(const Particles& p) {
+  double r = 0.0;
+  for (double v : p.radius) r = std::max(r, v);
+  return r;
+}
+
+// The work along axis a of the particles owned here, in bins of equal width over [lo, hi).
+std::vector<double> work_histogram(const Particles& p, const std::vector<double>& work, const Bricks& b, int a, double lo,
+                                   double hi, std::size_t bins) {
+  std::vector<double> h(bins, 0.0);
+  const double L = component(b.box.length(), a);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!owned(p, i)) continue;
+    double v = coordinate(p, i, a);
+    if (b.box.periodic[a]) {
+      if (v < lo) v += L;
+      if (v >= hi) v -= L;
+    }
+    const double f = (v - lo) / (hi - lo) * static_cast<double>(bins);
+    const auto k = static_cast<std::size_t>(std::clamp(f, 0.0, static_cast<double>(bins - 1)));
+    h[k] += work_of(p, work, i);
+  }
+  return h;
+}
+
+// Planes at the quantiles of the owned particles' work along every cut axis of b, from
+// histograms of bins a tenth of a halo wide, summed over comm (sums of small integers: the
+// same on every process, in any order).
+void place_all_planes(MPI_Comm comm, const Particles& p, const std::vector<double>& work, Bricks& b, double halo) {
+  for (int a : b.cut_axes()) {
+    double lo, hi;
+    if (b.box.periodic[a]) {
+      lo = b.bounds[a].front();
+      hi = b.bounds[a].back();
+    } else {
+      double range[2] = {-inf, -inf};  // -min, max
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (owned(p, i)) {
+          range[0] = std::max(range[0], -coordinate(p, i, a));
+          range[1] = std::max(range[1], coordinate(p, i, a));
+        }
+      MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MAX, comm);
+      lo = -range[0];
+      hi = range[1];
+      if (!(hi > lo)) continue;
+      hi += 1e-9 * (hi - lo);  // the topmost particle in the last bin
+    }
+    const auto bins = static_cast<std::size_t>(std::clamp(std::ceil((hi - lo) / (0.1 * halo)), 1.0, 1e6));
+    std::vector<double> h = work_histogram(p, work, b, a, lo, hi, bins);
+    MPI_Allreduce(MPI_IN_PLACE, h.data(), static_cast<int>(h.size()), MPI_DOUBLE, MPI_SUM, comm);
+    place_planes(b, a, h, lo, hi, halo);
+  }
+}
+
+}  // namespace
+
+Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions options)
+    : comm_(comm), options_(options), skin_(options.halo_skin > 0 ? options.halo_skin : skin) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  const Particles& p = whole.particles;
+  reach_ = 2.0 * largest_radius(p) + skin_;
+  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
+    hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
+  }
+  if (options_.counts == std::array<int, 3>{0, 0, 0}) {
+    bricks_ = choose_bricks(size_, whole.box, lo, hi, 2.0 * reach_);
+  } else {
+    if (options_.counts[0] * options_.counts[1] * options_.counts[2] != size_)
+      throw std::invalid_argument("the bricks per axis multiply to " +
+                                  std::to_string(options_.counts[0] * options_.counts[1] * options_.counts[2]) + ", not the " +
+                                  std::to_string(size_) + " processes");
+    bricks_ = even_bricks(options_.counts, whole.box, lo, hi);
+  }
+  axes_ = bricks_.cut_axes();
+  // Every process holds the whole: the planes from its histograms need no messages, and
+  // come out the same everywhere. (All particles count as owned here.)
+  if (options_.balance) {
+    Particles all = p;
+    for (auto& f : all.fixed) f = static_cast<std::uint8_t>(f & ~particle_flags::ghost);
+    place_all_planes(MPI_COMM_SELF, all, {}, bricks_, reach_);
+  }
+}
+
+System Domain::local_system(const System& whole) const {
+  System local = whole;
+  Particles& p = local.particles;
+  std::vector<std::uint8_t> drop(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) drop[i] = bricks_.owner(p.position(i)) != rank_;
+  p.erase(drop);
+  std::unordered_set<std::uint32_t> mine(p.id.begin(), p.id.end());
+  local.contact_history.clear();
+  for (const contact::HistoryEntry& e : whole.contact_history)
+    if (mine.count(static_cast<std::uint32_t>(e.key >> 32)) || mine.count(static_cast<std::uint32_t>(e.key)))
+      local.contact_history.push_back(e);
+  Domain& self = const_cast<Domain&>(*this);  // the ghost lists are the split's own
+  self.make_ghosts(p);
+  self.anchor(p);
+  self.measure_imbalance(p, {});
+  // The engine's estimate of the work comes with the first step's migration.
+  self.balance_due_ = options_.balance && size_ > 1;
+  return local;
+}
+
+bool Domain::migration_due(const Particles& p) {
+  const double start = MPI_Wtime();
+  ++counts_.steps;
+  int due = 0;
+  const Vec3 L = bricks_.box.length();
+  for (int a : axes_) {
+    const double* v = a == 0 ? p.x.data() : a == 1 ? p.y.data() : p.z.data();
+    const double* anchor = anchor_[a].data();
+    const double* allowance = allowance_[a].data();
+    const bool periodic = bricks_.box.periodic[a];
+    const double length = component(L, a);
+    bool out = false;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      double d = v[i] - anchor[i];
+      if (periodic) d = Box::nearest_image(d, length);
+      out |= std::abs(d) >= allowance[i];
+    }
+    due |= out;
+  }
+  due |= balance_due_;
+  balance_due_ = false;
+  MPI_Allreduce(MPI_IN_PLACE, &due, 1, MPI_INT, MPI_LOR, comm_);
+  counts_.test_seconds += MPI_Wtime() - start;
+  return due != 0;
+}
+
+void Domain::update_ghosts(Particles& p) {
+  const double start = MPI_Wtime();
+  const std::size_t peers = peers_.size();
+  requests_.clear();
+  for (std::size_t k = 0; k < peers; ++k) {
+    receive_buffer_[k].resize(receive_index_[k].size() * update_words);
+    if (!receive_index_[k].empty())
+      MPI_Irecv(receive_buffer_[k].data(), static_cast<int>(receive_buffer_[k].size()), MPI_DOUBLE, peers_[k], ghost_tag, comm_,
+                &requests_.emplace_back());
+  }
+  for (std::size_t k = 0; k < peers; ++k) {
+    std::vector<double>& out = send_buffer_[k];
+    out.resize(send_index_[k].size() * update_words);
+    double* o = out.data();
+    for (const std::uint32_t i : send_index_[k]) {
+      *o++ = p.x[i]; *o++ = p.y[i]; *o++ = p.z[i];
+      *o++ = p.vx[i]; *o++ = p.vy[i]; *o++ = p.vz[i];
+      *o++ = p.wx[i]; *o++ = p.wy[i]; *o++ = p.wz[i];
+    }
+    if (!out.empty()) {
+      MPI_Isend(out.data(), static_cast<int>(out.size()), MPI_DOUBLE, peers_[k], ghost_tag, comm_, &requests_.emplace_back());
+      counts_.ghost_bytes += static_cast<double>(out.size() * sizeof(double));
+      counts_.ghost_messages += 1;
+    }
+  }
+  MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
+  for (std::size_t k = 0; k < peers; ++k) {
+    const double* in = receive_buffer_[k].data();
+    for (const std::uint32_t i : receive_index_[k]) {
+      p.x[i] = in[0]; p.y[i] = in[1]; p.z[i] = in[2];
+      p.vx[i] = in[3]; p.vy[i] = in[4]; p.vz[i] = in[5];
+      p.wx[i] = in[6]; p.wy[i] = in[7]; p.wz[i] = in[8];
+      in += update_words;
+    }
+  }
+  counts_.update_seconds += MPI_Wtime() - start;
+}
+
+void Domain::migrate(Particles& p, std::vector<contact::HistoryEntry>& history, const std::vector<double>& work) {
+  const double start = MPI_Wtime();
+  ++counts_.migrations;
+  std::vector<std::uint8_t> ghost(p.size());
+  std::vector<double> own_work;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    ghost[i] = !owned(p, i);
+    if (!ghost[i]) own_work.push_back(work_of(p, work, i));
+  }
+  p.erase(ghost);
+  if (options_.balance && balance(p, own_work)) ++counts_.rebalances;
+  send_away(p, history);
+  make_ghosts(p);
+  anchor(p);
+  counts_.migration_seconds += MPI_Wtime() - start;
+}
+
+void Domain::measure_imbalance(const Particles& p, const std::vector<double>& work) {
+  double mine = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (owned(p, i)) mine += work_of(p, work, i);
+  double most = mine, total = mine;
+  MPI_Allreduce(MPI_IN_PLACE, &most, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  imbalance_ = total > 0 ? most * size_ / total : 1.0;
+}
+
+bool Domain::balance(const Particles& p, const std::vector<double>& work) {
+  measure_imbalance(p, work);
+  if (imbalance_ <= 1.0 + options_.balance_tolerance) return false;
+  place_all_planes(comm_, p, work, bricks_, reach_);
+  return true;
+}
+
+void Domain::send_away(Particles& p, std::vector<contact::HistoryEntry>& history) {
+  std::vector<std::vector<double>> out(size_);
+  std::vector<std::uint8_t> leaving(p.size());
+  std::unordered_map<std::uint32_t, int> destination;
+  std::unordered_set<std::uint32_t> staying;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int to = bricks_.owner(p.position(i));
+    if (to == rank_) {
+      staying.insert(p.id[i]);
+      continue;
+    }
+    leaving[i] = 1;
+    destination[p.id[i]] = to;
+    pack(p, i, out[to]);
+  }
+  // Each state goes with the particles of its pair that leave, and stays if one stays.
+  std::vector<std::vector<std::uint64_t>> keys_out(size_);
+  std::vector<std::vector<double>> states_out(size_);
+  std::vector<contact::HistoryEntry> kept;
+  for (const contact::HistoryEntry& e : history) {
+    const auto a = static_cast<std::uint32_t>(e.key >> 32), b = static_cast<std::uint32_t>(e.key);
+    int sent_to = -1;
+    for (const std::uint32_t id : {a, b}) {
+      const auto it = destination.find(id);
+      if (it == destination.end() || it->second == sent_to) continue;
+      sent_to = it->second;
+      keys_out[sent_to].push_back(e.key);
+      states_out[sent_to].insert(states_out[sent_to].end(), {e.state.spring.x, e.state.spring.y, e.state.spring.z,
+                                                             e.state.rolling.x, e.state.rolling.y, e.state.rolling.z});
+    }
+    if (staying.count(a) || staying.count(b)) kept.push_back(e);
+  }
+  p.erase(leaving);
+  const auto arrived = all_to_all(comm_, out, MPI_DOUBLE, &counts_);
+  const auto keys_in = all_to_all(comm_, keys_out, MPI_UINT64_T, &counts_);
+  const auto states_in = all_to_all(comm_, states_out, MPI_DOUBLE, &counts_);
+  for (const auto& records : arrived)
+    for (std::size_t k = 0; k + record_words <= records.size(); k += record_words) append(p, records.data() + k, 0);
+  // A contact across a cut is known on both sides: the copy kept here wins, then the first
+  // process's among those that sent one.
+  std::unordered_set<std::uint64_t> known;
+  for (const contact::HistoryEntry& e : kept) known.insert(e.key);
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t k = 0; k < keys_in[r].size(); ++k) {
+      if (!known.insert(keys_in[r][k]).second) continue;
+      const double* s = states_in[r].data() + k * state_words;
+      kept.push_back({keys_in[r][k], {{s[0], s[1], s[2]}, {s[3], s[4], s[5]}}});
+    }
+  history = std::move(kept);
+}
+
+void Domain::make_ghosts(Particles& p) {
+  std::vector<std::vector<double>> out(size_);
+  std::vector<std::vector<std::uint32_t>> sent(size_);  // per destination: the free particles sent
+  std::vector<int> reaching;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!owned(p, i)) continue;
+    reaching.clear();
+    bricks_.ranks_reaching(p.position(i), reach_, rank_, reaching);
+    for (const int r : reaching) {
+      pack(p, i, out[r]);
+      if (!p.fixed[i]) sent[r].push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+  const auto in = all_to_all(comm_, out, MPI_DOUBLE, &counts_);
+  peers_.clear();
+  send_index_.clear();
+  receive_index_.clear();
+  ghosts_ = 0;
+  for (int r = 0; r < size_; ++r) {
+    std::vector<std::uint32_t> received;
+    for (std::size_t k = 0; k + record_words <= in[r].size(); k += record_words) {
+      const bool free = static_cast<std::uint8_t>(in[r][k + record_words - 1]) == 0;
+      if (free) received.push_back(static_cast<std::uint32_t>(p.size()));
+      append(p, in[r].data() + k, particle_flags::ghost);
+      ++ghosts_;
+    }
+    if (sent[r].empty() && received.empty()) continue;
+    peers_.push_back(r);
+    send_index_.push_back(std::move(sent[r]));
+    receive_index_.push_back(std::move(received));
+  }
+  send_buffer_.resize(peers_.size());
+  receive_buffer_.resize(peers_.size());
+}
+
+void Domain::anchor(const Particles& p) {
+  for (int a : axes_) {
+    anchor_[a].resize(p.size());
+    allowance_[a].resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double v = coordinate(p, i, a);
+      anchor_[a][i] = v;
+      allowance_[a][i] = p.fixed[i] ? inf : 0.5 * skin_ + std::max(0.0, bricks_.distance_to_cut(a, v) - reach_);
+    }
+  }
+}
+
+bool Domain::anywhere(bool holds) {
+  int any = holds;
+  MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, comm_);
+  return any != 0;
+}
+
+void Domain::permuted(const std::vector<std::uint32_t>& order) {
+  for (int a : axes_)
+    for (auto* v : {&anchor_[a], &allowance_[a]}) {
+      std::vector<double> moved(order.size());
+      for (std::size_t i = 0; i < order.size(); ++i) moved[i] = (*v)[order[i]];
+      v->swap(moved);
+    }
+  std::vector<std::uint32_t> now(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) now[order[i]] = static_cast<std::uint32_t>(i);
+  for (auto* lists : {&send_index_, &receive_index_})
+    for (auto& list : *lists)
+      for (auto& i : list) i = now[i];
+}
+
+Particles Domain::gather(const Particles& local, int root) const {
+  std::vector<double> mine;
+  for (std::size_t i = 0; i < local.size(); ++i)
+    if (owned(local, i)) pack(local, i, mine);
+  int count = static_cast<int>(mine.size());
+  std::vector<int> counts(size_), offsets(size_);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
+  int total = 0;
+  for (int r = 0; r < size_; ++r) {
+    offsets[r] = total;
+    total += counts[r];
+  }
+  std::vector<double> all(rank_ == root ? static_cast<std::size_t>(total) : 0);
+  MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, root, comm_);
+  unsigned top = local.id_top;
+  MPI_Reduce(rank_ == root ? MPI_IN_PLACE : &top, &top, 1, MPI_UNSIGNED, MPI_MAX, root, comm_);
+  Particles whole;
+  if (rank_ != root) return whole;
+  for (std::size_t k = 0; k + record_words <= all.size(); k += record_words) append(whole, all.data() + k, 0);
+  std::vector<std::uint32_t> order(whole.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return whole.id[a] < whole.id[b]; });
+  whole.permute(order);
+  whole.id_top = top;
+  return whole;
+}
+
+std::vector<contact::HistoryEntry> Domain::gather_history(const Particles& local, const std::vector<contact::HistoryEntry>& mine,
+                                                          int root) const {
+  std::unordered_set<std::uint32_t> own;
+  for (std::size_t i = 0; i < local.size(); ++i)
+    if (owned(local, i)) own.insert(local.id[i]);
+  std::vector<std::uint64_t> keys;
+  std::vector<double> states;
+  for (const contact::HistoryEntry& e : mine) {
+    // The lower id's owner keeps a pair's; a wall's, the particle's.
+    if (!own.count(static_cast<std::uint32_t>(e.key >> 32))) continue;
+    keys.push_back(e.key);
+    states.insert(states.end(), {e.state.spring.x, e.state.spring.y, e.state.spring.z, e.state.rolling.x, e.state.rolling.y,
+                                 e.state.rolling.z});
+  }
+  int count = static_cast<int>(keys.size());
+  std::vector<int> counts(size_), offsets(size_), state_counts(size_), state_offsets(size_);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
+  int total = 0;
+  for (int r = 0; r < size_; ++r) {
+    offsets[r] = total;
+    state_offsets[r] = total * state_words;
+    state_counts[r] = counts[r] * state_words;
+    total += counts[r];
+  }
+  std::vector<std::uint64_t> all_keys(rank_ == root ? static_cast<std::size_t>(total) : 0);
+  std::vector<double> all_states(all_keys.size() * state_words);
+  MPI_Gatherv(keys.data(), count, MPI_UINT64_T, all_keys.data(), counts.data(), offsets.data(), MPI_UINT64_T, root, comm_);
+  MPI_Gatherv(states.data(), count * state_words, MPI_DOUBLE, all_states.data(), state_counts.data(), state_offsets.data(),
+              MPI_DOUBLE, root, comm_);
+  std::vector<contact::HistoryEntry> all;
+  for (std::size_t k = 0; k < all_keys.size(); ++k) {
+    const double* s = all_states.data() + k * state_words;
+    all.push_back({all_keys[k], {{s[0], s[1], s[2]}, {s[3], s[4], s[5]}}});
+  }
+  std::sort(all.begin(), all.end(), [](const contact::HistoryEntry& a, const contact::HistoryEntry& b) { return a.key < b.key; });
+  return all;
+}
+
+}  // namespace centridem::parallel
+#endif

@@ -1,0 +1,208 @@
+// The domain split (parallel/domain.hpp) against the engine alone, under mpirun at any
+// process count (ctest runs it at 1, 2 and 4): from the study's developed flow (the committed
+// ng_N50 state, 8206 particles) with the spring law, so that contact states travel with the
+// migrating particles. Every process also runs the whole system alone, as the reference.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "centridem/engine/engine.hpp"
+#include "centridem/io/case.hpp"
+#include "centridem/parallel/domain.hpp"
+#include "centridem/scenario/chute.hpp"
+
+namespace centridem {
+namespace {
+
+int process_count() {
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  return size;
+}
+int this_process() {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  return rank;
+}
+
+struct Flow {
+  io::Case c;
+  System start;
+  double skin;
+};
+
+// The study's N = 50 chute in its developed flow, in the field of `scenario`.
+const Flow& flow(const std::string& scenario) {
+  static std::map<std::string, Flow> made;
+  auto it = made.find(scenario);
+  if (it != made.end()) return it->second;
+  Flow f{io::parse_case("", "test_domain", {"field.N=50", "contact.model=linear-spring", "field.scenario=" + scenario}), {}, 0};
+  f.start = scenario::build_chute(f.c);
+  scenario::load_packing(f.start, CENTRIDEM_SOURCE_DIR "/docs/results/paper/ng_N50/state.bin");
+  scenario::apply_flow_field(f.start, f.c, 35.0 * f.c.material.diameter);
+  f.skin = f.c.run.skin_d * f.c.material.diameter;
+  return made.emplace(scenario, std::move(f)).first->second;
+}
+
+System alone(const Flow& f, long long steps) {
+  System s = f.start;
+  Engine engine(s, f.skin);
+  engine.reorder();
+  engine.run(steps);
+  s.contact_history = engine.history();
+  return s;
+}
+
+struct Split {
+  Particles whole;  // on process 0
+  std::vector<contact::HistoryEntry> history;
+  parallel::ExchangeCounts counts;
+  Vec3 base_force;  // summed over the processes
+};
+
+Split split(const Flow& f, long long steps, parallel::DomainOptions options = {}) {
+  parallel::Domain domain(MPI_COMM_WORLD, f.start, f.skin, options);
+  System s = domain.local_system(f.start);
+  Engine engine(s, f.skin);
+  engine.set_halo(&domain);
+  engine.reorder();
+  engine.run(steps);
+  Split out;
+  out.whole = domain.gather(s.particles, 0);
+  out.history = domain.gather_history(s.particles, engine.history(), 0);
+  out.counts = domain.counts();
+  Vec3 f_base = engine.base_force();
+  double b[3] = {f_base.x, f_base.y, f_base.z};
+  MPI_Allreduce(MPI_IN_PLACE, b, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  out.base_force = {b[0], b[1], b[2]};
+  engine.set_halo(nullptr);
+  return out;
+}
+
+// The same particles (by id) within `tolerance` (m) of each other, velocities within
+// `tolerance` per step of the time step.
+void expect_same_flow(const System& reference, const Particles& whole, double tolerance) {
+  const Particles& r = reference.particles;
+  ASSERT_EQ(whole.size(), r.size());
+  std::vector<std::size_t> at(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) at[r.id[i]] = i;
+  double worst = 0.0, worst_v = 0.0;
+  for (std::size_t k = 0; k < whole.size(); ++k) {
+    ASSERT_LT(whole.id[k], r.size());
+    const std::size_t i = at[whole.id[k]];
+    ASSERT_EQ(whole.fixed[k], r.fixed[i]);
+    worst = std::max(worst, norm(reference.box.minimum_image(whole.position(k) - r.position(i))));
+    worst_v = std::max(worst_v, norm(whole.velocity(k) - r.velocity(i)));
+  }
+  EXPECT_LT(worst, tolerance);
+  EXPECT_LT(worst_v * reference.dt, tolerance);
+}
+
+TEST(Domain, KeepsTheFlowOfTheEngineAlone) {
+  for (const std::string scenario : {"Ng", "centrifugal+coriolis"}) {
+    const Flow& f = flow(scenario);
+    constexpr long long steps = 400;
+    const System reference = alone(f, steps);
+    const Split s = split(f, steps);
+    EXPECT_GE(s.counts.migrations, process_count() > 1 ? 1 : 0) << scenario;
+    if (this_process() != 0) continue;
+    // Sums in other orders from the first step on: the flow, chaotic, parts from the
+    // reference by rounding errors grown over the steps, still far below a micrometre.
+    expect_same_flow(reference, s.whole, 1e-6 * f.c.material.diameter);
+    // Every contact's state, travelled or not, as the engine alone has it.
+    ASSERT_EQ(s.history.size(), reference.contact_history.size()) << scenario;
+    for (std::size_t k = 0; k < s.history.size(); ++k) {
+      ASSERT_EQ(s.history[k].key, reference.contact_history[k].key);
+      EXPECT_NEAR(norm(s.history[k].state.spring - reference.contact_history[k].state.spring), 0.0,
+                  1e-6 * f.c.material.diameter);
+    }
+  }
+}
+
+// A thin halo: the particles migrate every few steps, each time with their contacts' states.
+TEST(Domain, ManyMigrationsLoseNothing) {
+  const Flow& f = flow("Ng");
+  constexpr long long steps = 400;
+  const System reference = alone(f, steps);
+  parallel::DomainOptions thin;
+  thin.halo_skin = 0.01 * f.c.material.diameter;
+  const Split s = split(f, steps, thin);
+  if (process_count() > 1) {
+    EXPECT_GT(s.counts.migrations, 10);
+  }
+  if (this_process() == 0) {
+    expect_same_flow(reference, s.whole, 1e-6 * f.c.material.diameter);
+    EXPECT_EQ(s.history.size(), reference.contact_history.size());
+  }
+}
+
+TEST(Domain, TheSameBitsEveryRun) {
+  const Flow& f = flow("centrifugal+coriolis");
+  const Split a = split(f, 300), b = split(f, 300);
+  if (this_process() != 0) return;
+  ASSERT_EQ(a.whole.size(), b.whole.size());
+  for (std::size_t i = 0; i < a.whole.size(); ++i) {
+    ASSERT_EQ(a.whole.x[i], b.whole.x[i]);
+    ASSERT_EQ(a.whole.vy[i], b.whole.vy[i]);
+    ASSERT_EQ(a.whole.wz[i], b.whole.wz[i]);
+  }
+  EXPECT_EQ(a.base_force.x, b.base_force.x);
+}
+
+// The force on the base and the momentum: each contact counted once, whatever the split.
+TEST(Domain, TheBaseForceAndTheMomentumAreTheWholes) {
+  const Flow& f = flow("Ng");
+  constexpr long long steps = 200;
+  System s = f.start;
+  Engine engine(s, f.skin);
+  engine.reorder();
+  engine.run(steps);
+  const Split d = split(f, steps);
+  if (this_process() != 0) return;
+  EXPECT_LT(norm(d.base_force - engine.base_force()), 1e-9 * norm(engine.base_force()));
+  Vec3 momentum{}, reference{};
+  for (std::size_t i = 0; i < d.whole.size(); ++i) momentum += d.whole.mass[i] * d.whole.velocity(i);
+  for (std::size_t i = 0; i < s.particles.size(); ++i) reference += s.particles.mass[i] * s.particles.velocity(i);
+  EXPECT_LT(norm(momentum - reference), 1e-9 * norm(reference));
+}
+
+// One process with a split is the engine alone, bit for bit.
+TEST(Domain, OneProcessIsTheEngineAlone) {
+  const Flow& f = flow("centrifugal+coriolis");
+  MPI_Comm self = MPI_COMM_SELF;
+  parallel::Domain domain(self, f.start, f.skin);
+  System s = domain.local_system(f.start);
+  Engine engine(s, f.skin);
+  engine.set_halo(&domain);
+  engine.reorder();
+  engine.run(300);
+  engine.set_halo(nullptr);
+  const System reference = alone(f, 300);
+  ASSERT_EQ(s.particles.size(), reference.particles.size());
+  for (std::size_t i = 0; i < s.particles.size(); ++i) {
+    ASSERT_EQ(s.particles.id[i], reference.particles.id[i]);
+    ASSERT_EQ(s.particles.x[i], reference.particles.x[i]);
+    ASSERT_EQ(s.particles.vz[i], reference.particles.vz[i]);
+  }
+}
+
+}  // namespace
+}  // namespace centridem
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  // Only process 0 reports; every process runs every test (they are collective).
+  if (centridem::this_process() != 0) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int failed = RUN_ALL_TESTS();
+  int any = failed;
+  MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Finalize();
+  return any;
+}

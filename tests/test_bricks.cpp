@@ -1,0 +1,77 @@
+// The domain split's geometry (parallel/bricks.hpp): which brick holds a point, whose halos
+// reach it, the grid of least cut area, and planes at the work's quantiles.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "centridem/parallel/bricks.hpp"
+
+namespace centridem::parallel {
+namespace {
+
+// The study's chute box: 20 d by 10 d, periodic in x and z, the bed 35 d deep in y.
+Box chute_box() {
+  Box b;
+  b.lo = {0, 0, 0};
+  b.hi = {20, 100, 10};
+  b.periodic = {true, false, true};
+  return b;
+}
+
+TEST(Bricks, TheChuteIsCutAcrossItsDepth) {
+  // Cutting y crosses 20 x 10 per plane, x 35 x 10 twice (periodic), z 35 x 20 twice.
+  const Bricks two = choose_bricks(2, chute_box(), {0, 0, 0}, {20, 35, 10}, 2.5);
+  EXPECT_EQ(two.count, (std::array<int, 3>{1, 2, 1}));
+  EXPECT_DOUBLE_EQ(two.bounds[1][1], 17.5);
+  EXPECT_EQ(two.bounds[1][0], -std::numeric_limits<double>::infinity());
+  // Eight y slabs would be 4.4 thick, under the 5 asked: then two along x.
+  const Bricks eight = choose_bricks(8, chute_box(), {0, 0, 0}, {20, 35, 10}, 5.0);
+  EXPECT_EQ(eight.count, (std::array<int, 3>{2, 4, 1}));
+  EXPECT_THROW(choose_bricks(64, chute_box(), {0, 0, 0}, {20, 35, 10}, 5.0), std::invalid_argument);
+}
+
+TEST(Bricks, OwnersAndHalosGoRoundThePeriodicFaces) {
+  Bricks b = even_bricks({2, 2, 1}, chute_box(), {0, 0, 0}, {20, 35, 10});
+  // Bricks along x: [0, 10), [10, 20); along y: (-inf, 17.5), [17.5, inf).
+  EXPECT_EQ(b.owner({1, 1, 1}), b.rank_of({0, 0, 0}));
+  EXPECT_EQ(b.owner({19.9, 30, 5}), b.rank_of({1, 1, 0}));
+  EXPECT_EQ(b.owner({-0.1, -5, 5}), b.rank_of({1, 0, 0}));  // below the box in y, across x's face
+  EXPECT_DOUBLE_EQ(b.distance_along(0, 1, 0.5), 0.5);        // to x = 20 through the face
+  EXPECT_DOUBLE_EQ(b.distance_along(1, 1, 16.0), 1.5);
+  EXPECT_DOUBLE_EQ(b.distance_to_cut(0, 19.0), 1.0);
+  EXPECT_DOUBLE_EQ(b.distance_to_cut(1, 20.0), 2.5);
+  EXPECT_EQ(b.distance_to_cut(2, 3.0), std::numeric_limits<double>::infinity());
+  // A point near x = 0 and y = 17.5 is within 1 of all four bricks.
+  std::vector<int> ranks;
+  b.ranks_reaching({0.5, 17.0, 5}, 1.0, b.rank_of({0, 0, 0}), ranks);
+  EXPECT_EQ(ranks, (std::vector<int>{b.rank_of({0, 1, 0}), b.rank_of({1, 0, 0}), b.rank_of({1, 1, 0})}));
+  ranks.clear();
+  b.ranks_reaching({5, 5, 5}, 1.0, b.rank_of({0, 0, 0}), ranks);
+  EXPECT_TRUE(ranks.empty());
+}
+
+TEST(Bricks, PlanesSplitTheWorkEvenly) {
+  Bricks b = even_bricks({1, 3, 1}, chute_box(), {0, 0, 0}, {20, 30, 10});
+  // Work 1 per unit of height up to 10, 2 from 10 to 20, none above: 30 in all, 10 per brick.
+  std::vector<double> histogram(30, 0.0);
+  for (int k = 0; k < 20; ++k) histogram[k] = k < 10 ? 1.0 : 2.0;
+  place_planes(b, 1, histogram, 0.0, 30.0, 1.0);
+  EXPECT_NEAR(b.bounds[1][1], 10.0, 1e-12);
+  EXPECT_NEAR(b.bounds[1][2], 15.0, 1e-12);
+  // No brick thinner than asked: planes pushed apart.
+  std::vector<double> spike(30, 0.0);
+  spike[5] = 100.0;
+  place_planes(b, 1, spike, 0.0, 30.0, 2.0);
+  EXPECT_GE(b.bounds[1][2] - b.bounds[1][1], 2.0);
+  // Periodic: the first plane stays, the last brick keeps its thickness up to the first + L.
+  Bricks x = even_bricks({4, 1, 1}, chute_box(), {0, 0, 0}, {20, 30, 10});
+  std::vector<double> late(20, 0.0);
+  late[19] = 1.0;
+  place_planes(x, 0, late, 0.0, 20.0, 1.0);
+  EXPECT_EQ(x.bounds[0][0], 0.0);
+  for (int k = 0; k < 4; ++k) EXPECT_GE(x.bounds[0][k + 1] - x.bounds[0][k], 1.0 - 1e-12);
+}
+
+}  // namespace
+}  // namespace centridem::parallel
