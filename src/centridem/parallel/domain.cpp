@@ -163,7 +163,7 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
   }
 }
 
-System Domain::local_system(const System& whole) const {
+System Domain::local_system(const System& whole) {
   System local = whole;
   Particles& p = local.particles;
   std::vector<std::uint8_t> drop(p.size());
@@ -174,12 +174,11 @@ System Domain::local_system(const System& whole) const {
   for (const contact::HistoryEntry& e : whole.contact_history)
     if (mine.count(static_cast<std::uint32_t>(e.key >> 32)) || mine.count(static_cast<std::uint32_t>(e.key)))
       local.contact_history.push_back(e);
-  Domain& self = const_cast<Domain&>(*this);  // the ghost lists are the split's own
-  self.make_ghosts(p);
-  self.anchor(p);
-  self.measure_imbalance(p, {});
+  make_ghosts(p);
+  anchor(p);
+  measure_imbalance(p, {});
   // The engine's estimate of the work comes with the first step's migration.
-  self.balance_due_ = options_.balance && size_ > 1;
+  balance_due_ = options_.balance && size_ > 1;
   return local;
 }
 
@@ -367,6 +366,13 @@ void Domain::make_ghosts(Particles& p) {
   receive_buffer_.resize(peers_.size());
 }
 
+// Why the allowance a = skin / 2 + max(0, c - halo), with c the distance to the nearest cut
+// plane at the migration, is enough, along one cut axis: a pair (i here, r elsewhere) that is
+// not in this process's brick and halo had, at the migration, r at least a halo beyond the
+// plane P of this brick that faces it, and i inside, at u = |x_i - P| >= c_i. Contact needs
+// their distance along the axis below 2 r_max = halo - skin, so they must have closed by
+// more than u + (|x_r - P| - halo) + skin; each closes by at most its own displacement, and
+// a_i <= skin / 2 + u, a_r <= skin / 2 + (|x_r - P| - halo) (P is a cut, so c_r <= |x_r - P|).
 void Domain::anchor(const Particles& p) {
   for (int a : axes_) {
     anchor_[a].resize(p.size());

@@ -52,7 +52,7 @@ class Domain final : public Halo {
   // This process's part of the whole system given to the constructor: its particles, then
   // their ghosts, the states of the contacts they are in, and all the rest (box, walls,
   // bodies, materials, field, clock) as the whole's.
-  System local_system(const System& whole) const;
+  System local_system(const System& whole);
 
   // The particles the processes own, on `root` in order of id (nothing elsewhere); the id
   // counter is the largest of any process's. Collective.
