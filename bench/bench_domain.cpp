@@ -4,14 +4,19 @@
 //   mpirun -np P build/bench_domain STATE [STEPS [REPEATS [KEY=VALUE...]]]
 //   OMP_NUM_THREADS=1 mpirun -np 2 build/bench_domain docs/results/paper/ng_N50/state.bin 2000 3
 //
-// The case, PACKING and the overrides are bench_from_state's. Process 0 prints one line per
+// The case, PACKING and the overrides are bench_from_state's. TILE=AxB repeats the state A
+// times along x and B times along z (its flow is periodic there, so the tiled one is the same
+// flow over a wider chute: TILE=11x11 makes 993,000 particles of the 8,206), without its
+// contact states; the field is then the uniform one whatever the case says (a rotating
+// field's geometry depends on the box). Process 0 prints one line per
 // repeat (wall time of Engine::run between two barriers):
 //   processes P bricks AxBxC ns_per_particle_step V ghosts G migrations M rebalances R
 //   imbalance I ghost_bytes_per_step B ghost_messages_per_step N migration_bytes_per_step Q
-//   bytes_per_particle H
+//   bytes_per_particle H builds L shortlists S
 // G: ghosts over all processes per flowing particle; B, N, Q: per process and step, the
 // largest process's; H: the heap of all processes' Systems and Engines after the run per
-// particle (base included), from glibc's counts as bench_from_state's.
+// particle (base included), from glibc's counts as bench_from_state's; L, S: the list builds
+// and shortlists of the engines (the most of any process).
 #include <malloc.h>
 #include <mpi.h>
 
@@ -28,6 +33,29 @@
 #include "centridem/scenario/chute.hpp"
 
 namespace {
+// The state repeated nx times along x and nz times along z, in a box as many times as wide.
+centridem::System tiled(const centridem::System& s, int nx, int nz) {
+  using namespace centridem;
+  System t = s;
+  t.contact_history.clear();
+  const Vec3 L = s.box.length();
+  t.box.hi = {s.box.lo.x + nx * L.x, s.box.hi.y, s.box.lo.z + nz * L.z};
+  Particles& p = t.particles;
+  p = Particles{};
+  const Particles& q = s.particles;
+  for (int a = 0; a < nx; ++a)
+    for (int b = 0; b < nz; ++b)
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const std::size_t k = p.add(q.position(i) + Vec3{a * L.x, 0.0, b * L.z}, q.radius[i], 1.0, q.fixed[i] != 0);
+        p.mass[k] = q.mass[i];
+        p.inv_mass[k] = q.inv_mass[i];
+        p.inv_inertia[k] = q.inv_inertia[i];
+        p.set_velocity(k, q.velocity(i));
+        p.set_spin(k, q.spin(i));
+      }
+  return t;
+}
+
 std::size_t heap_bytes() {
   const struct mallinfo2 m = mallinfo2();
   return m.uordblks + m.hblkhd;
@@ -63,6 +91,14 @@ int main(int argc, char** argv) {
     const double H0 = bench::flow_height(c, start);
     scenario::load_packing(start, argv[1]);
     scenario::apply_flow_field(start, c, H0);
+    if (const char* tile = std::getenv("TILE")) {
+      int nx = 0, nz = 0;
+      if (std::sscanf(tile, "%dx%d", &nx, &nz) != 2 || nx < 1 || nz < 1) throw std::invalid_argument("TILE=AxB expected");
+      start = tiled(start, nx, nz);
+      io::Case uniform = c;
+      uniform.field.scenario = Scenario::ng;
+      scenario::apply_flow_field(start, uniform, H0);
+    }
     const double flowing = static_cast<double>(start.particles.flowing_count());
     const double skin = c.run.skin_d * c.material.diameter;
     for (int r = 0; r < repeats; ++r) {
@@ -86,13 +122,16 @@ int main(int argc, char** argv) {
       const double ghost_messages = largest((after.ghost_messages - before.ghost_messages) * per_step);
       const double migration_bytes = largest((after.migration_bytes - before.migration_bytes) * per_step);
       const auto& n = domain.bricks().count;
+      const double builds = largest(static_cast<double>(engine.neighbors().builds()));
+      const double shortlists = largest(static_cast<double>(engine.shortlists()));
       if (rank == 0)
         std::printf("processes %d bricks %dx%dx%d ns_per_particle_step %.2f ghosts %.3f migrations %lld rebalances %lld "
                     "imbalance %.3f ghost_bytes_per_step %.0f ghost_messages_per_step %.2f migration_bytes_per_step %.0f "
-                    "bytes_per_particle %.0f\n",
+                    "bytes_per_particle %.0f builds %.0f shortlists %.0f\n",
                     size, n[0], n[1], n[2], 1e9 * seconds / (static_cast<double>(steps) * flowing), ghosts / flowing,
                     after.migrations - before.migrations, after.rebalances - before.rebalances, domain.imbalance(),
-                    ghost_bytes, ghost_messages, migration_bytes, heap / static_cast<double>(start.particles.size()));
+                    ghost_bytes, ghost_messages, migration_bytes, heap / static_cast<double>(start.particles.size()), builds,
+                    shortlists);
       std::fflush(stdout);
       MPI_Barrier(MPI_COMM_WORLD);
       std::fprintf(stderr, "  process %d: %zu particles (%zu ghosts) test %.3f s update %.3f s migrations %.3f s of %.3f s\n", rank,

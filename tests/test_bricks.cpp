@@ -31,6 +31,18 @@ TEST(Bricks, TheChuteIsCutAcrossItsDepth) {
   EXPECT_THROW(choose_bricks(64, chute_box(), {0, 0, 0}, {20, 35, 10}, 5.0), std::invalid_argument);
 }
 
+// A chute 220 d long and 110 d wide: an x plane crosses least (twice 35 d x 110 d), but the
+// flow along x would carry particles across it all the time; z planes cross along the flow.
+TEST(Bricks, PlanesGoAlongAMeanFlow) {
+  Box wide = chute_box();
+  wide.hi = {220, 100, 110};
+  EXPECT_EQ(choose_bricks(2, wide, {0, 0, 0}, {220, 35, 110}, 2.5).count, (std::array<int, 3>{2, 1, 1}));
+  const Vec3 flow{5.0, 0.3, 0.2};  // mean |v| along each axis, m/s
+  EXPECT_EQ(choose_bricks(2, wide, {0, 0, 0}, {220, 35, 110}, 2.5, flow).count, (std::array<int, 3>{1, 1, 2}));
+  // At rest, or moving alike along every axis, the area alone decides.
+  EXPECT_EQ(choose_bricks(2, wide, {0, 0, 0}, {220, 35, 110}, 2.5, {1, 1, 1}).count, (std::array<int, 3>{2, 1, 1}));
+}
+
 TEST(Bricks, OwnersAndHalosGoRoundThePeriodicFaces) {
   Bricks b = even_bricks({2, 2, 1}, chute_box(), {0, 0, 0}, {20, 35, 10});
   // Bricks along x: [0, 10), [10, 20); along y: (-inf, 17.5), [17.5, inf).

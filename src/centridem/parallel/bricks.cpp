@@ -75,11 +75,16 @@ std::vector<int> Bricks::cut_axes() const {
   return axes;
 }
 
-Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& hi, double min_thickness) {
+Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& hi, double min_thickness,
+                     const Vec3& speed) {
   if (processes < 1) throw std::invalid_argument("a domain split needs at least one process");
-  double extent[3];
-  for (int a = 0; a < 3; ++a)
+  double extent[3], crossing[3];
+  const double slowest = std::min({speed.x, speed.y, speed.z});
+  for (int a = 0; a < 3; ++a) {
     extent[a] = box.periodic[a] ? component(box.length(), a) : std::max(0.0, component(hi, a) - component(lo, a));
+    const double s = component(speed, a);
+    crossing[a] = s <= 0.0 ? 1.0 : slowest > 0.0 ? 1.0 + s / slowest : 1e9;
+  }
   double best = inf;
   std::array<int, 3> chosen{0, 0, 0};
   for (int px = 1; px <= processes; ++px) {
@@ -93,7 +98,7 @@ Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& 
         if (n[a] == 1) continue;
         fits = fits && extent[a] / n[a] >= min_thickness;
         const int planes = box.periodic[a] ? n[a] : n[a] - 1;
-        area += planes * extent[(a + 1) % 3] * extent[(a + 2) % 3];
+        area += planes * extent[(a + 1) % 3] * extent[(a + 2) % 3] * crossing[a];
       }
       if (fits && area < best) {
         best = area;

@@ -42,11 +42,15 @@ struct Bricks {
   std::vector<int> cut_axes() const;
 };
 
-// The grid for `processes` bricks over `box` whose cuts have the least area (the ghosts'
-// volume), among those whose bricks are at least `min_thickness` thick; `extent` is the
-// particles' extent (m) along each axis (a bounded axis is cut across the particles, not the
-// box). Evenly spaced planes; throws std::invalid_argument if no grid fits.
-Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& hi, double min_thickness);
+// The grid for `processes` bricks over `box` whose cuts cost least, among those whose bricks
+// are at least `min_thickness` thick; [lo, hi] is the particles' extent (m) (a bounded axis
+// is cut across the particles, not the box). A cut costs its area (the ghosts' volume) times
+// 1 + s_a / s_min, where s_a is the particles' mean speed |v_a| along its normal (`speed`,
+// m/s) and s_min the least of the three: a plane across a mean flow has particles crossing
+// it all the time, each time a migration, while a plane along it sees only the fluctuations.
+// Evenly spaced planes; throws std::invalid_argument if no grid fits.
+Bricks choose_bricks(int processes, const Box& box, const Vec3& lo, const Vec3& hi, double min_thickness,
+                     const Vec3& speed = {});
 
 // count[a] bricks along each axis a, evenly spaced over the box (periodic axes) or over the
 // particles' extent [lo, hi] (bounded ones, whose outer bricks reach to infinity).

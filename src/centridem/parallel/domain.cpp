@@ -139,13 +139,18 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
   MPI_Comm_size(comm_, &size_);
   const Particles& p = whole.particles;
   reach_ = 2.0 * largest_radius(p) + skin_;
-  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf}, speed{};
+  std::size_t moving = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
     hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
+    if (p.fixed[i]) continue;
+    speed += Vec3{std::abs(p.vx[i]), std::abs(p.vy[i]), std::abs(p.vz[i])};
+    ++moving;
   }
+  if (moving > 0) speed = (1.0 / static_cast<double>(moving)) * speed;
   if (options_.counts == std::array<int, 3>{0, 0, 0}) {
-    bricks_ = choose_bricks(size_, whole.box, lo, hi, 2.0 * reach_);
+    bricks_ = choose_bricks(size_, whole.box, lo, hi, 2.0 * reach_, speed);
   } else {
     if (options_.counts[0] * options_.counts[1] * options_.counts[2] != size_)
       throw std::invalid_argument("the bricks per axis multiply to " +
