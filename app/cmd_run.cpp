@@ -20,6 +20,7 @@
 #include "centridem/io/folder_lock.hpp"
 #include "centridem/io/outputs.hpp"
 #include "centridem/io/vtu.hpp"
+#include "centridem/parallel/split_engine.hpp"
 #include "centridem/scenario/apparatus.hpp"
 #include "centridem/scenario/column_collapse.hpp"
 #include "centridem/study/case_info.hpp"
@@ -211,6 +212,18 @@ int run_apparatus_case(const io::Case& c, const fs::path& out, bool resume, doub
 
 int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path out, bool force,
             const fs::path& resume_dir, double checkpoint_interval, double checkpoint_every) {
+  // Under mpirun: process 0 runs the case, split over all processes; the others serve it.
+  const parallel::SplitWorld world = parallel::split_world();
+  if (world.rank != 0) {
+    parallel::serve_split();
+    return 0;
+  }
+  struct Finish {
+    bool split;
+    ~Finish() {
+      if (split) parallel::finish_split();
+    }
+  } finish{world.size > 1};
   const bool resume = !resume_dir.empty();
   if (resume) {
     // The case as it was run, written at the start: overrides were applied then.
@@ -224,6 +237,9 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     throw io::CaseError("run: give a case file (or --resume DIR)");
   }
   const io::Case c = io::load_case(case_file, sets);
+  if (world.size > 1 && c.run.experiment != "chute")
+    throw io::CaseError(fmt::format("run.experiment = \"{}\" runs on one process: start it without mpirun (or with -np 1); "
+                                    "only the chute is split over processes so far", c.run.experiment));
   // Held to the end of the run: a second run in this folder (--force, --resume, a sweep's)
   // is refused before it writes anything. Taken before the folder's other checks, so that a
   // run in a busy folder is told who is busy there.
@@ -268,6 +284,10 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   if (c.run.experiment == "column-collapse") return run_collapse_case(c, out, resume, checkpoint_interval);
   if (c.run.experiment == "apparatus") return run_apparatus_case(c, out, resume, checkpoint_interval);
   study::RunOptions opt;
+  if (world.size > 1) {
+    opt.make_engine = parallel::split_engines();
+    fmt::print("split over {} processes (mpirun)\n", world.size);
+  }
   ProgressPrinter printer;
   opt.progress = [&](const run::Progress& p) { printer(p); };
   if (c.run.packing.empty()) opt.packing_cache = out / "packing.bin";

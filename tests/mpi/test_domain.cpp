@@ -12,6 +12,7 @@
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/parallel/domain.hpp"
+#include "centridem/parallel/split_engine.hpp"
 #include "centridem/scenario/chute.hpp"
 
 namespace centridem {
@@ -187,6 +188,57 @@ TEST(Domain, OneProcessIsTheEngineAlone) {
     ASSERT_EQ(s.particles.x[i], reference.particles.x[i]);
     ASSERT_EQ(s.particles.vz[i], reference.particles.vz[i]);
   }
+}
+
+// The scenario's view through a SplitEngine on process 0: the whole state after each run,
+// the base force, the contacts each once, the states, a refresh after the state was changed.
+TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
+  const Flow& f = flow("centrifugal+coriolis");
+  if (this_process() != 0) {
+    parallel::serve_split();
+    return;
+  }
+  struct Finish {
+    ~Finish() { parallel::finish_split(); }
+  } finish;
+  System alone_system = f.start;
+  Engine alone(alone_system, f.skin);
+  alone.reorder();
+  System whole = f.start;
+  const auto split = parallel::split_engines()(whole, f.skin);
+  for (Stepper* e : {static_cast<Stepper*>(&alone), split.get()}) {
+    e->run(150);
+    // The scenario stops the flow and lets it go on (a refresh): the states stay.
+    for (std::size_t i = 0; i < e->system().particles.size(); ++i) e->system().particles.set_velocity(i, {});
+    e->refresh();
+    e->run(50);
+  }
+  expect_same_flow(alone_system, whole.particles, 1e-6 * f.c.material.diameter);
+  EXPECT_EQ(whole.step, alone_system.step);
+  EXPECT_DOUBLE_EQ(whole.time, alone_system.time);
+  EXPECT_LT(norm(split->base_force() - alone.base_force()), 1e-9 * norm(alone.base_force()));
+  EXPECT_LT(norm(split->base_force_sum() - alone.base_force_sum()), 1e-9 * norm(alone.base_force_sum()));
+  const auto contacts = split->contacts(), reference = alone.contacts();
+  ASSERT_EQ(contacts.size(), reference.size());
+  EXPECT_EQ(split->contact_count(), contacts.size());
+  // The same pairs (by id) with the same forces.
+  auto key = [](const Particles& p, const ContactSample& c) {
+    const bool wall = c.j >= ContactSample::wall;
+    return std::pair<std::uint64_t, std::uint64_t>{p.id[c.i], wall ? c.j : p.id[c.j]};
+  };
+  std::map<std::pair<std::uint64_t, std::uint64_t>, Vec3> forces;
+  for (const ContactSample& c : reference) forces[key(alone_system.particles, c)] = c.force_on_i;
+  for (const ContactSample& c : contacts) {
+    auto k = key(whole.particles, c);
+    Vec3 force = c.force_on_i;
+    if (!forces.count(k)) {  // the same pair the other way round
+      k = {k.second, k.first};
+      force = -1.0 * force;
+    }
+    ASSERT_TRUE(forces.count(k)) << k.first << " " << k.second;
+    EXPECT_LT(norm(force - forces[k]), 1e-6 * norm(forces[k]) + 1e-15) << "pair " << k.first << " " << k.second;
+  }
+  EXPECT_EQ(split->history().size(), alone.history().size());
 }
 
 }  // namespace

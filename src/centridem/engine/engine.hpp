@@ -12,6 +12,7 @@
 #include "centridem/engine/contact_history.hpp"
 #include "centridem/engine/halo.hpp"
 #include "centridem/engine/pair_kernel.hpp"
+#include "centridem/engine/stepper.hpp"
 #include "centridem/engine/system.hpp"
 #include "centridem/neighbor/neighbor_list.hpp"
 
@@ -25,7 +26,7 @@ struct ContactSample {
   Vec3 force_on_i;
 };
 
-class Engine {
+class Engine final : public Stepper {
  public:
   // Steps between spatial reorderings of the particles (cache locality of the force loop).
   static constexpr long long reorder_interval = 500;
@@ -37,34 +38,34 @@ class Engine {
   // switched, a body's surface changed; bodies added are picked up by the next run). The
   // contacts' states are kept by particle id, so a pair's survives the others' removal
   // (Particles::erase) and the reordering that closes the gaps.
-  void refresh();
+  void refresh() override;
   // Makes this engine one process's part of a domain split (nullptr: the whole system, the
   // default): every step then exchanges with the other processes through `halo` after the
   // particles moved. The halo outlives the engine or is unset first.
   void set_halo(Halo* halo) { halo_ = halo; }
   void step();
-  void run(long long steps);
+  void run(long long steps) override;
   // Sorts the particles in space and rebuilds the list; forces stay valid (they move with
   // their particles). Done every reorder_interval steps, and by callers at set-up.
-  void reorder();
+  void reorder() override;
 
-  System& system() { return sys_; }
-  const System& system() const { return sys_; }
+  System& system() override { return sys_; }
+  const System& system() const override { return sys_; }
   const NeighborList& neighbors() const { return neighbors_; }
   std::size_t shortlists() const { return shortlists_; }
   std::size_t shortlist_entries() const;  // the entries the force loop reads, all threads
   // The contact kernel's variant the first thread settled on (kernel::tuning_candidates).
-  kernel::Isa kernel_isa() const { return buffers_.empty() ? kernel::best_isa() : buffers_[0].isa; }
+  kernel::Isa kernel_isa() const override { return buffers_.empty() ? kernel::best_isa() : buffers_[0].isa; }
 
   // Total force (N) that the flowing particles exert on the base (fixed particles and the
   // walls marked is_base), from the last force computation.
-  Vec3 base_force() const;
+  Vec3 base_force() const override;
   // The sum (N) of base_force() over the steps since the last call, and a fresh start.
-  Vec3 take_base_force_sum();
+  Vec3 take_base_force_sum() override;
   // That sum as it stands, without a fresh start (a checkpoint's), and its restoration.
-  Vec3 base_force_sum() const { return base_force_sum_; }
-  void set_base_force_sum(const Vec3& sum) { base_force_sum_ = sum; }
-  std::size_t contact_count() const;
+  Vec3 base_force_sum() const override { return base_force_sum_; }
+  void set_base_force_sum(const Vec3& sum) override { base_force_sum_ = sum; }
+  std::size_t contact_count() const override;
   // The force (N) the particles exert on body k of System::bodies and its torque (N m) about
   // the body's reference point (where it is now), from the last force computation.
   Vec3 body_force(std::size_t k) const;
@@ -72,11 +73,11 @@ class Engine {
   Vec3 wall_force(std::size_t k) const;
   Vec3 body_torque(std::size_t k) const;
   // The contacts of the current state, each pair once, for stress measurements.
-  std::vector<ContactSample> contacts() const;
+  std::vector<ContactSample> contacts() const override;
   // The contacts' states (tangential and rolling springs) under their keys, sorted: what a
   // checkpoint stores. An engine takes System::contact_history when it is made and at every
   // refresh() that finds it filled (a state loaded with its history).
-  std::vector<contact::HistoryEntry> history() const;
+  std::vector<contact::HistoryEntry> history() const override;
   // The heap (bytes) the contact history holds now: the shortlists' keys and state columns,
   // the wall contacts' lists, the states carried between shortlists.
   std::size_t history_bytes() const;

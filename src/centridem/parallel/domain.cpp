@@ -411,9 +411,13 @@ void Domain::permuted(const std::vector<std::uint32_t>& order) {
 }
 
 Particles Domain::gather(const Particles& local, int root) const {
+  constexpr int words = record_words + 6;  // and the force and torque
   std::vector<double> mine;
   for (std::size_t i = 0; i < local.size(); ++i)
-    if (owned(local, i)) pack(local, i, mine);
+    if (owned(local, i)) {
+      pack(local, i, mine);
+      mine.insert(mine.end(), {local.fx[i], local.fy[i], local.fz[i], local.tx[i], local.ty[i], local.tz[i]});
+    }
   int count = static_cast<int>(mine.size());
   std::vector<int> counts(size_), offsets(size_);
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
@@ -428,7 +432,13 @@ Particles Domain::gather(const Particles& local, int root) const {
   MPI_Reduce(rank_ == root ? MPI_IN_PLACE : &top, &top, 1, MPI_UNSIGNED, MPI_MAX, root, comm_);
   Particles whole;
   if (rank_ != root) return whole;
-  for (std::size_t k = 0; k + record_words <= all.size(); k += record_words) append(whole, all.data() + k, 0);
+  for (std::size_t k = 0; k + words <= all.size(); k += words) {
+    append(whole, all.data() + k, 0);
+    const double* f = all.data() + k + record_words;
+    const std::size_t i = whole.size() - 1;
+    whole.fx[i] = f[0]; whole.fy[i] = f[1]; whole.fz[i] = f[2];
+    whole.tx[i] = f[3]; whole.ty[i] = f[4]; whole.tz[i] = f[5];
+  }
   std::vector<std::uint32_t> order(whole.size());
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return whole.id[a] < whole.id[b]; });

@@ -54,8 +54,8 @@ class Domain final : public Halo {
   // bodies, materials, field, clock) as the whole's.
   System local_system(const System& whole);
 
-  // The particles the processes own, on `root` in order of id (nothing elsewhere); the id
-  // counter is the largest of any process's. Collective.
+  // The particles the processes own, with their forces, on `root` in order of id (nothing
+  // elsewhere); the id counter is the largest of any process's. Collective.
   Particles gather(const Particles& local, int root) const;
   // The processes' contact states, on `root` sorted by key, each contact once (a pair across
   // a cut is kept on both sides: the copy of the process owning the lower id). Collective.

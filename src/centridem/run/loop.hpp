@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "centridem/engine/engine.hpp"
+#include "centridem/engine/stepper.hpp"
 
 namespace centridem::run {
 
@@ -91,7 +91,7 @@ struct Hooks {
 
 class Loop {
  public:
-  Loop(Engine& engine, Hooks hooks) : engine_(engine), hooks_(std::move(hooks)) {}
+  Loop(Stepper& engine, Hooks hooks) : engine_(engine), hooks_(std::move(hooks)) {}
 
   // Steps the engine through the phase until an observer ends it or max_steps; returns the
   // phase steps done. The chunks between events are cut by wall time only for the progress
@@ -101,13 +101,13 @@ class Loop {
 
   // s of wall time spent inside Engine::run, all phases.
   double step_time() const { return step_time_; }
-  Engine& engine() { return engine_; }
+  Stepper& engine() { return engine_; }
 
  private:
   void report(const Phase&, long long k, double steps_per_second) const;
   double phase_time(const Phase&, long long k) const;  // s: phase.elapsed(), or k dt
 
-  Engine& engine_;
+  Stepper& engine_;
   Hooks hooks_;
   double step_time_ = 0;
 };

@@ -100,7 +100,7 @@ double kinetic_energy_per_flowing_particle(const Particles& p) {
   return n ? e / n : 0.0;
 }
 
-SettleResult settle_to_rest(Engine& engine, const RestCheck& rest, const run::Hooks& hooks,
+SettleResult settle_to_rest(Stepper& engine, const RestCheck& rest, const run::Hooks& hooks,
                             const std::function<void()>& check) {
   System& s = engine.system();
   const long long check_every = std::max<long long>(1, std::llround(1e-3 / s.dt));
@@ -125,7 +125,7 @@ SettleResult settle_to_rest(Engine& engine, const RestCheck& rest, const run::Ho
   return {s.time - start, ke, converged};
 }
 
-SettleResult settle(Engine& engine, const io::Case& c, const run::Hooks& hooks, const std::function<void()>& check) {
+SettleResult settle(Stepper& engine, const io::Case& c, const run::Hooks& hooks, const std::function<void()>& check) {
   const ChuteLayout layout = chute_layout(c);
   const double d = c.material.diameter;
   const double g = standard_gravity * std::cos(slope_radians(c));

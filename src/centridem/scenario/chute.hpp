@@ -49,13 +49,13 @@ struct RestCheck {
 };
 // Steps the engine until the sample is at rest, in a run::Loop phase "compaction" (progress and
 // stop requests through the hooks; nothing is saved on a stop). `check` is called at each check.
-SettleResult settle_to_rest(Engine&, const RestCheck&, const run::Hooks& = {}, const std::function<void()>& check = {});
+SettleResult settle_to_rest(Stepper&, const RestCheck&, const run::Hooks& = {}, const std::function<void()>& check = {});
 
 // Compacts until the kinetic energy per flowing particle is below settle_tolerance m g d
 // (checked every 1e-3 s once the free fall of the placement region is over), in a run::Loop
 // phase "compaction" with the hooks' progress and stop request (nothing is saved on a stop:
 // run::Interrupted). `check` is called at each check (a health check, say).
-SettleResult settle(Engine&, const io::Case&, const run::Hooks& = {}, const std::function<void()>& check = {});
+SettleResult settle(Stepper&, const io::Case&, const run::Hooks& = {}, const std::function<void()>& check = {});
 
 double kinetic_energy_per_flowing_particle(const Particles&);
 

@@ -27,7 +27,7 @@ measure::ParticleView view_of(const Particles& p) {
   return {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.radius, p.mass, p.fixed};
 }
 
-std::vector<measure::ContactRecord> contact_records(const Engine& e) {
+std::vector<measure::ContactRecord> contact_records(const Stepper& e) {
   std::vector<measure::ContactRecord> out;
   const Particles& p = e.system().particles;
   for (const auto& c : e.contacts()) out.push_back({p.position(c.i), c.branch, c.force_on_i});
@@ -289,7 +289,9 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.packing_loaded = true;
     r.settled = true;
   }
-  Engine engine(s, c.run.skin_d * d);
+  const std::unique_ptr<Stepper> stepper =
+      opt.make_engine ? opt.make_engine(s, c.run.skin_d * d) : std::make_unique<Engine>(s, c.run.skin_d * d);
+  Stepper& engine = *stepper;
   first_step = s.step;
   if (held) {
     held->restore(s.particles);

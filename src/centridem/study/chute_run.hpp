@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -44,6 +45,9 @@ struct RunOptions {
   // every phase); when it returns true the run stops, writes a checkpoint in the flow and the
   // measurement, and throws run::Interrupted (SIGINT/SIGTERM handling lives in the caller).
   std::function<bool()> stop_requested;
+  // What steps the system (the engine over `system` with Verlet skin `skin`, m); none: the
+  // engine alone. parallel::SplitEngine spreads the run over MPI processes.
+  std::function<std::unique_ptr<Stepper>(System& system, double skin)> make_engine;
 };
 
 // Thrown when the state has gone unphysical (NaN, overlaps too deep, a particle out of the

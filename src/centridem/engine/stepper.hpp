@@ -1,0 +1,43 @@
+#pragma once
+// What the scenarios ask of whatever steps their system: the engine alone (Engine), or the
+// engine split over several processes (parallel::SplitEngine), which looks the same from
+// process 0. A scenario that takes a Stepper runs either way.
+#include <cstddef>
+#include <vector>
+
+#include "centridem/contact/laws.hpp"
+#include "centridem/engine/pair_kernel.hpp"
+#include "centridem/engine/system.hpp"
+
+namespace centridem {
+
+struct ContactSample;
+
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+  // The system stepped: after run() it holds the state reached (forces included).
+  virtual System& system() = 0;
+  virtual const System& system() const = 0;
+  virtual void run(long long steps) = 0;
+  // After the system was changed from outside (particles, velocities, field, clock): the
+  // forces anew, the contacts' states kept.
+  virtual void refresh() = 0;
+  // Sorts the particles in space (cache locality); the forces stay valid.
+  virtual void reorder() = 0;
+  // N: the force on the base from the last force computation; its sum over the steps since
+  // the last take; that sum as it stands, and its restoration (a checkpoint's).
+  virtual Vec3 base_force() const = 0;
+  virtual Vec3 take_base_force_sum() = 0;
+  virtual Vec3 base_force_sum() const = 0;
+  virtual void set_base_force_sum(const Vec3&) = 0;
+  // The contacts of the current state, each pair once (indices into system().particles).
+  virtual std::size_t contact_count() const = 0;
+  virtual std::vector<ContactSample> contacts() const = 0;
+  // The contacts' states under their keys, sorted, each once: what a checkpoint stores.
+  virtual std::vector<contact::HistoryEntry> history() const = 0;
+  // The contact kernel's variant in use (process 0's).
+  virtual kernel::Isa kernel_isa() const = 0;
+};
+
+}  // namespace centridem

@@ -1,0 +1,362 @@
+#include "centridem/parallel/split_engine.hpp"
+
+#include <stdexcept>
+
+#include "centridem/sweep/runner.hpp"
+
+#ifdef CENTRIDEM_HAVE_MPI
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
+#include <type_traits>
+#include <unordered_map>
+
+#include "centridem/engine/engine.hpp"
+#include "centridem/parallel/domain.hpp"
+#endif
+
+namespace centridem::parallel {
+
+#ifndef CENTRIDEM_HAVE_MPI
+
+SplitWorld split_world() { return {}; }
+std::function<std::unique_ptr<Stepper>(System&, double)> split_engines() {
+  throw std::runtime_error("this centridem was built without MPI: one process only");
+}
+void serve_split() {}
+void finish_split() {}
+
+#else
+
+namespace {
+
+// What process 0 asks of the others (and does itself at the same time).
+enum class Request : int { create, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
+                           set_base_force_sum, contacts, history, destroy, finish };
+struct Message {
+  Request request;
+  long long steps;
+  double value[3];
+  double skin;
+};
+
+void broadcast(Message& m) { MPI_Bcast(&m, sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD); }
+
+// A byte image of the system's state (no bodies), written on process 0 and read elsewhere.
+class Image {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* b = reinterpret_cast<const char*>(&v);
+    bytes_.insert(bytes_.end(), b, b + sizeof v);
+  }
+  template <class T>
+  void put(const std::vector<T>& v) {
+    put(static_cast<std::uint64_t>(v.size()));
+    for (const T& e : v) put(e);
+  }
+  template <class T>
+  void get(T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    std::memcpy(&v, bytes_.data() + at_, sizeof v);
+    at_ += sizeof v;
+  }
+  template <class T>
+  void get(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    get(n);
+    v.resize(n);
+    for (T& e : v) get(e);
+  }
+  void broadcast() {
+    std::uint64_t n = bytes_.size();
+    MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    bytes_.resize(n);
+    MPI_Bcast(bytes_.data(), static_cast<int>(n), MPI_BYTE, 0, MPI_COMM_WORLD);
+    at_ = 0;
+  }
+
+ private:
+  std::vector<char> bytes_;
+  std::size_t at_ = 0;
+};
+
+// The whole system from process 0 to every process (in place on process 0).
+void broadcast_system(System& s) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  Image image;
+  if (rank == 0) {
+    s.particles.for_each_array([&](const auto& v) { image.put(v); });
+    image.put(s.particles.id_top);
+    image.put(s.contact_history);
+    image.put(s.box);
+    image.put(s.walls);
+    image.put(s.material);
+    image.put(s.wall_material);
+    image.put(s.law);
+    image.put(s.field);
+    image.put(s.dt);
+    image.put(s.time);
+    image.put(s.step);
+  }
+  image.broadcast();
+  if (rank == 0) return;
+  s.particles.for_each_array([&](auto& v) { image.get(v); });
+  image.get(s.particles.id_top);
+  image.get(s.contact_history);
+  image.get(s.box);
+  image.get(s.walls);
+  image.get(s.material);
+  image.get(s.wall_material);
+  image.get(s.law);
+  image.get(s.field);
+  image.get(s.dt);
+  image.get(s.time);
+  image.get(s.step);
+}
+
+Vec3 summed(const Vec3& v) {
+  double b[3] = {v.x, v.y, v.z};
+  MPI_Allreduce(MPI_IN_PLACE, b, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  return {b[0], b[1], b[2]};
+}
+
+// One process's part of a split run: the same on every process.
+struct Part {
+  Domain domain;
+  System local;
+  Engine engine;
+  Part(const System& whole, double skin)
+      : domain(MPI_COMM_WORLD, whole, skin), local(domain.local_system(whole)), engine(local, skin) {
+    engine.set_halo(&domain);
+    engine.reorder();
+  }
+  ~Part() { engine.set_halo(nullptr); }
+  Part(const Part&) = delete;
+  Part& operator=(const Part&) = delete;
+
+  // The contacts this process keeps of the split's (each pair once: where its lower id is
+  // owned), as ids (a wall keeps its mark) with their branches and forces, flattened.
+  void contacts(std::vector<std::uint64_t>& ids, std::vector<double>& values) const {
+    const Particles& p = local.particles;
+    for (const ContactSample& c : engine.contacts()) {
+      const bool wall = c.j == ContactSample::wall || c.j == ContactSample::base_wall;
+      const bool i_own = !particle_flags::is_ghost(p.fixed[c.i]);
+      const bool j_own = wall || !particle_flags::is_ghost(p.fixed[c.j]);
+      const bool kept = i_own && j_own               ? true
+                        : i_own                      ? p.id[c.i] < p.id[c.j]
+                        : j_own && !wall             ? p.id[c.j] < p.id[c.i]
+                                                     : false;
+      if (!kept) continue;
+      ids.push_back(p.id[c.i]);
+      ids.push_back(wall ? static_cast<std::uint64_t>(c.j) : p.id[c.j]);
+      values.insert(values.end(), {c.branch.x, c.branch.y, c.branch.z, c.force_on_i.x, c.force_on_i.y, c.force_on_i.z});
+    }
+  }
+};
+
+// Gathers process-dependent vectors on process 0.
+template <class T>
+std::vector<T> gathered(const std::vector<T>& mine, MPI_Datatype type) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  int count = static_cast<int>(mine.size());
+  std::vector<int> counts(size), offsets(size);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  int total = 0;
+  for (int r = 0; r < size; ++r) {
+    offsets[r] = total;
+    total += counts[r];
+  }
+  std::vector<T> all(rank == 0 ? static_cast<std::size_t>(total) : 0);
+  MPI_Gatherv(mine.data(), count, type, all.data(), counts.data(), offsets.data(), type, 0, MPI_COMM_WORLD);
+  return all;
+}
+
+// What every process does for a request; on process 0 `whole` is the scenario's system,
+// elsewhere the process's copy of it.
+void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, std::vector<ContactSample>* contacts,
+           std::vector<contact::HistoryEntry>* history) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  switch (m.request) {
+    case Request::create:
+      part.reset();
+      broadcast_system(whole);
+      part.emplace(whole, m.skin);
+      whole.contact_history.clear();  // the engines hold them now
+      return;
+    case Request::run: {
+      part->engine.run(m.steps);
+      // The ghosts as their owners are now (the steps left them at the last force
+      // computation's velocities), for what the scenario asks next: contacts, say.
+      part->domain.update_ghosts(part->local.particles);
+      Particles all = part->domain.gather(part->local.particles, 0);
+      if (rank == 0) {
+        whole.particles = std::move(all);
+        whole.time = part->local.time;
+        whole.step = part->local.step;
+      }
+      return;
+    }
+    case Request::refresh_history:
+    case Request::history: {
+      auto states = part->domain.gather_history(part->local.particles, part->engine.history(), 0);
+      if (rank == 0) {
+        if (m.request == Request::history && history) *history = std::move(states);
+        else whole.contact_history = std::move(states);
+      }
+      return;
+    }
+    case Request::base_force: result = summed(part->engine.base_force()); return;
+    case Request::take_base_force_sum: result = summed(part->engine.take_base_force_sum()); return;
+    case Request::base_force_sum: result = summed(part->engine.base_force_sum()); return;
+    case Request::set_base_force_sum:
+      part->engine.set_base_force_sum(rank == 0 ? Vec3{m.value[0], m.value[1], m.value[2]} : Vec3{});
+      return;
+    case Request::contacts: {
+      std::vector<std::uint64_t> ids;
+      std::vector<double> values;
+      part->contacts(ids, values);
+      const auto all_ids = gathered(ids, MPI_UINT64_T);
+      const auto all_values = gathered(values, MPI_DOUBLE);
+      if (rank != 0 || !contacts) return;
+      std::unordered_map<std::uint64_t, std::size_t> index;
+      for (std::size_t i = 0; i < whole.particles.size(); ++i) index[whole.particles.id[i]] = i;
+      contacts->clear();
+      for (std::size_t k = 0; 2 * k < all_ids.size(); ++k) {
+        const std::uint64_t j = all_ids[2 * k + 1];
+        const bool wall = j == ContactSample::wall || j == ContactSample::base_wall;
+        const double* v = all_values.data() + 6 * k;
+        contacts->push_back({index.at(all_ids[2 * k]), wall ? static_cast<std::size_t>(j) : index.at(j), {v[0], v[1], v[2]},
+                             {v[3], v[4], v[5]}});
+      }
+      return;
+    }
+    case Request::destroy: part.reset(); return;
+    case Request::finish: return;
+  }
+}
+
+class SplitEngine final : public Stepper {
+ public:
+  SplitEngine(System& whole, double skin) : whole_(whole) {
+    if (!whole.bodies.empty())
+      throw std::invalid_argument("bodies are not split over processes yet: run this case on one process");
+    Message m{Request::create, 0, {}, skin};
+    ask(m);
+  }
+  ~SplitEngine() override {
+    Message m{Request::destroy, 0, {}, 0};
+    ask(m);
+  }
+  SplitEngine(const SplitEngine&) = delete;
+  SplitEngine& operator=(const SplitEngine&) = delete;
+
+  System& system() override { return whole_; }
+  const System& system() const override { return whole_; }
+  void run(long long steps) override {
+    if (steps <= 0) return;
+    Message m{Request::run, steps, {}, 0};
+    ask(m);
+  }
+  // The scenario changed the whole state: the contacts' states gathered, and all split anew
+  // (the base force's sum carried over).
+  void refresh() override {
+    const Vec3 sum = base_force_sum();
+    Message h{Request::refresh_history, 0, {}, 0};
+    ask(h);
+    Message c{Request::create, 0, {}, part_skin_};
+    ask(c);
+    set_base_force_sum(sum);
+  }
+  void reorder() override {}  // each process's engine keeps its own particles in order
+  Vec3 base_force() const override { return reduce(Request::base_force); }
+  Vec3 take_base_force_sum() override { return reduce(Request::take_base_force_sum); }
+  Vec3 base_force_sum() const override { return reduce(Request::base_force_sum); }
+  void set_base_force_sum(const Vec3& v) override {
+    Message m{Request::set_base_force_sum, 0, {v.x, v.y, v.z}, 0};
+    ask(m);
+  }
+  std::size_t contact_count() const override { return contacts().size(); }
+  std::vector<ContactSample> contacts() const override {
+    std::vector<ContactSample> out;
+    Message m{Request::contacts, 0, {}, 0};
+    const_cast<SplitEngine&>(*this).ask(m, &out);
+    return out;
+  }
+  std::vector<contact::HistoryEntry> history() const override {
+    std::vector<contact::HistoryEntry> out;
+    Message m{Request::history, 0, {}, 0};
+    const_cast<SplitEngine&>(*this).ask(m, nullptr, &out);
+    return out;
+  }
+  kernel::Isa kernel_isa() const override { return part_ ? part_->engine.kernel_isa() : kernel::best_isa(); }
+
+ private:
+  void ask(Message& m, std::vector<ContactSample>* contacts = nullptr, std::vector<contact::HistoryEntry>* history = nullptr) {
+    if (m.request == Request::create) part_skin_ = m.skin;
+    broadcast(m);
+    Vec3 result{};
+    serve(m, part_, whole_, result, contacts, history);
+    result_ = result;
+  }
+  Vec3 reduce(Request r) const {
+    Message m{r, 0, {}, 0};
+    auto& self = const_cast<SplitEngine&>(*this);
+    self.ask(m);
+    return result_;
+  }
+
+  System& whole_;
+  std::optional<Part> part_;
+  double part_skin_ = 0;
+  Vec3 result_{};
+};
+
+}  // namespace
+
+SplitWorld split_world() {
+  if (!sweep::launched_by_mpi()) return {};
+  const sweep::MpiWorld w = sweep::mpi_init();
+  static const bool finalised_at_exit = [] { return std::atexit([] { sweep::mpi_finalize(); }) == 0; }();
+  (void)finalised_at_exit;
+  return {w.rank, w.size};
+}
+
+std::function<std::unique_ptr<Stepper>(System&, double)> split_engines() {
+  return [](System& whole, double skin) -> std::unique_ptr<Stepper> { return std::make_unique<SplitEngine>(whole, skin); };
+}
+
+void serve_split() {
+  std::optional<Part> part;
+  System copy;
+  for (;;) {
+    Message m{};
+    broadcast(m);
+    if (m.request == Request::finish) return;
+    Vec3 result{};
+    // Every process meets the same failures (the split's decisions are everyone's): process 0
+    // reports, the others wait for what it asks next.
+    try {
+      serve(m, part, copy, result, nullptr, nullptr);
+    } catch (const std::exception&) {
+      part.reset();
+    }
+  }
+}
+
+void finish_split() {
+  Message m{Request::finish, 0, {}, 0};
+  broadcast(m);
+}
+
+#endif
+
+}  // namespace centridem::parallel
