@@ -215,6 +215,10 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   // Under mpirun: process 0 runs the case, split over all processes; the others serve it.
   const parallel::SplitWorld world = parallel::split_world();
   if (world.rank != 0) {
+    // A stop request is process 0's to handle (it writes the checkpoint, with the others'
+    // help); mpirun sends it to every process.
+    std::signal(SIGINT, SIG_IGN);
+    std::signal(SIGTERM, SIG_IGN);
     parallel::serve_split();
     return 0;
   }
@@ -285,8 +289,9 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   if (c.run.experiment == "apparatus") return run_apparatus_case(c, out, resume, checkpoint_interval);
   study::RunOptions opt;
   if (world.size > 1) {
-    opt.make_engine = parallel::split_engines();
-    fmt::print("split over {} processes (mpirun)\n", world.size);
+    opt.make_engine = parallel::split_engines(static_cast<int>(c.run.threads));
+    // mpirun does not pass Ctrl-C on to the processes: a clean stop is a signal to process 0.
+    fmt::print("split over {} processes (mpirun); to stop with a checkpoint: kill -TERM {}\n", world.size, ::getpid());
   }
   ProgressPrinter printer;
   opt.progress = [&](const run::Progress& p) { printer(p); };
@@ -310,7 +315,8 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     return 1;
   } catch (const run::Interrupted& e) {
     if (fs::exists(out / "checkpoint.bin"))
-      fmt::print(stderr, "\n{}\nresume with: centridem run --resume {}\n", e.what(), out.string());
+      fmt::print(stderr, "\n{}\nresume with: {}centridem run --resume {}\n", e.what(),
+                 world.size > 1 ? fmt::format("mpirun -np {} ", world.size) : "", out.string());
     else
       fmt::print(stderr, "\n{}\nno checkpoint yet (one is written when the flow starts): run the case again to "
                          "start over\n", e.what());

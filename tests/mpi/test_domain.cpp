@@ -246,6 +246,7 @@ TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
+  centridem::parallel::split_world();  // collective the first time
   ::testing::InitGoogleTest(&argc, argv);
   // Only process 0 reports; every process runs every test (they are collective).
   if (centridem::this_process() != 0) {

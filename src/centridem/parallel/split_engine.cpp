@@ -14,6 +14,8 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include <omp.h>
+
 #include "centridem/engine/engine.hpp"
 #include "centridem/parallel/domain.hpp"
 #endif
@@ -23,7 +25,7 @@ namespace centridem::parallel {
 #ifndef CENTRIDEM_HAVE_MPI
 
 SplitWorld split_world() { return {}; }
-std::function<std::unique_ptr<Stepper>(System&, double)> split_engines() {
+std::function<std::unique_ptr<Stepper>(System&, double)> split_engines(int) {
   throw std::runtime_error("this centridem was built without MPI: one process only");
 }
 void serve_split() {}
@@ -37,10 +39,11 @@ namespace {
 enum class Request : int { create, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
                            set_base_force_sum, contacts, history, destroy, finish };
 struct Message {
-  Request request;
-  long long steps;
-  double value[3];
-  double skin;
+  Request request = Request::finish;
+  long long steps = 0;
+  double value[3] = {};
+  double skin = 0;
+  int threads = 1;  // each process's engine's, at a create
 };
 
 void broadcast(Message& m) { MPI_Bcast(&m, sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD); }
@@ -188,6 +191,7 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, s
   switch (m.request) {
     case Request::create:
       part.reset();
+      omp_set_num_threads(m.threads);
       broadcast_system(whole);
       part.emplace(whole, m.skin);
       whole.contact_history.clear();  // the engines hold them now
@@ -246,14 +250,14 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, s
 
 class SplitEngine final : public Stepper {
  public:
-  SplitEngine(System& whole, double skin) : whole_(whole) {
+  SplitEngine(System& whole, double skin, int threads) : whole_(whole), threads_(threads) {
     if (!whole.bodies.empty())
       throw std::invalid_argument("bodies are not split over processes yet: run this case on one process");
-    Message m{Request::create, 0, {}, skin};
+    Message m{Request::create, 0, {}, skin, threads_};
     ask(m);
   }
   ~SplitEngine() override {
-    Message m{Request::destroy, 0, {}, 0};
+    Message m{Request::destroy};
     ask(m);
   }
   SplitEngine(const SplitEngine&) = delete;
@@ -263,16 +267,16 @@ class SplitEngine final : public Stepper {
   const System& system() const override { return whole_; }
   void run(long long steps) override {
     if (steps <= 0) return;
-    Message m{Request::run, steps, {}, 0};
+    Message m{Request::run, steps};
     ask(m);
   }
   // The scenario changed the whole state: the contacts' states gathered, and all split anew
   // (the base force's sum carried over).
   void refresh() override {
     const Vec3 sum = base_force_sum();
-    Message h{Request::refresh_history, 0, {}, 0};
+    Message h{Request::refresh_history};
     ask(h);
-    Message c{Request::create, 0, {}, part_skin_};
+    Message c{Request::create, 0, {}, part_skin_, threads_};
     ask(c);
     set_base_force_sum(sum);
   }
@@ -281,19 +285,19 @@ class SplitEngine final : public Stepper {
   Vec3 take_base_force_sum() override { return reduce(Request::take_base_force_sum); }
   Vec3 base_force_sum() const override { return reduce(Request::base_force_sum); }
   void set_base_force_sum(const Vec3& v) override {
-    Message m{Request::set_base_force_sum, 0, {v.x, v.y, v.z}, 0};
+    Message m{Request::set_base_force_sum, 0, {v.x, v.y, v.z}};
     ask(m);
   }
   std::size_t contact_count() const override { return contacts().size(); }
   std::vector<ContactSample> contacts() const override {
     std::vector<ContactSample> out;
-    Message m{Request::contacts, 0, {}, 0};
+    Message m{Request::contacts};
     const_cast<SplitEngine&>(*this).ask(m, &out);
     return out;
   }
   std::vector<contact::HistoryEntry> history() const override {
     std::vector<contact::HistoryEntry> out;
-    Message m{Request::history, 0, {}, 0};
+    Message m{Request::history};
     const_cast<SplitEngine&>(*this).ask(m, nullptr, &out);
     return out;
   }
@@ -308,13 +312,14 @@ class SplitEngine final : public Stepper {
     result_ = result;
   }
   Vec3 reduce(Request r) const {
-    Message m{r, 0, {}, 0};
+    Message m{r};
     auto& self = const_cast<SplitEngine&>(*this);
     self.ask(m);
     return result_;
   }
 
   System& whole_;
+  int threads_;
   std::optional<Part> part_;
   double part_skin_ = 0;
   Vec3 result_{};
@@ -323,15 +328,21 @@ class SplitEngine final : public Stepper {
 }  // namespace
 
 SplitWorld split_world() {
-  if (!sweep::launched_by_mpi()) return {};
-  const sweep::MpiWorld w = sweep::mpi_init();
-  static const bool finalised_at_exit = [] { return std::atexit([] { sweep::mpi_finalize(); }) == 0; }();
-  (void)finalised_at_exit;
-  return {w.rank, w.size};
+  // Found once, by every process together (the processes per machine take a collective call).
+  static const SplitWorld world = [] {
+    if (!sweep::launched_by_mpi()) return SplitWorld{};
+    const sweep::MpiWorld w = sweep::mpi_init();
+    std::atexit([] { sweep::mpi_finalize(); });
+    return SplitWorld{w.rank, w.size, w.local_size};
+  }();
+  return world;
 }
 
-std::function<std::unique_ptr<Stepper>(System&, double)> split_engines() {
-  return [](System& whole, double skin) -> std::unique_ptr<Stepper> { return std::make_unique<SplitEngine>(whole, skin); };
+std::function<std::unique_ptr<Stepper>(System&, double)> split_engines(int threads) {
+  if (threads <= 0) threads = std::max(1, omp_get_num_procs() / std::max(1, split_world().local_size));
+  return [threads](System& whole, double skin) -> std::unique_ptr<Stepper> {
+    return std::make_unique<SplitEngine>(whole, skin, threads);
+  };
 }
 
 void serve_split() {
@@ -353,7 +364,7 @@ void serve_split() {
 }
 
 void finish_split() {
-  Message m{Request::finish, 0, {}, 0};
+  Message m{Request::finish};
   broadcast(m);
 }
 

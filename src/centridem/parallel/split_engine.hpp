@@ -16,13 +16,16 @@ namespace centridem::parallel {
 
 struct SplitWorld {
   int rank = 0, size = 1;
+  int local_size = 1;  // processes on this machine
 };
 // This program's processes: MPI initialised if mpirun launched it (and finalised at exit).
+// The first call is collective: every process makes it, before any other of these.
 SplitWorld split_world();
 
-// On process 0: makes the SplitEngines of a run (skin: the Verlet skin, m). The system must
-// have no bodies (they are not split yet: throws std::invalid_argument).
-std::function<std::unique_ptr<Stepper>(System&, double skin)> split_engines();
+// On process 0: makes the SplitEngines of a run (skin: the Verlet skin, m), each process's
+// engine with `threads` OpenMP threads (0: this machine's cores shared among its processes).
+// The system must have no bodies (they are not split yet: throws std::invalid_argument).
+std::function<std::unique_ptr<Stepper>(System&, double skin)> split_engines(int threads = 0);
 // On every other process: serves process 0's SplitEngines until finish_split.
 void serve_split();
 // On process 0, at the end, however the run ended: the others return from serve_split.
