@@ -644,7 +644,7 @@ void Engine::advance(int t, int T, bool within_run, bool closes_run) {
 //
 // Each thread also picks its kernel variant by timing: the variants give the same bits, so
 // which one runs shows only in the speed, which depends on the host as much as on the CPU
-// (docs/performance.md, 2026-12-16, commit 0315405).
+// (docs/results/performance/log-2026-12-14-to-24.md, 2026-12-16, commit 0315405).
 void Engine::pair_forces(int t, bool update) {
   if (!sys_.law.is_plain_linear()) return general_pair_forces(t, update);
   const Particles& p = sys_.particles;

@@ -199,7 +199,7 @@ class Engine final : public Stepper {
   // tightly). This spares a second pass per step, and most of the gathering. The first
   // gathering, one step after the shortlists, already predicts a steady flow's later profiles:
   // gathering every 4, 8 or 16 steps made the same shortlists on the study's chute
-  // (docs/performance.md, 2026-12-17, commit 1aa7159), and every 16 is the cheapest.
+  // (docs/results/performance/log-2026-12-14-to-24.md, 2026-12-17, commit 1aa7159), and every 16 is the cheapest.
   static constexpr long layer_interval = 16;
   std::vector<NeighborList::Layers> layers_;
   NeighborList::Profile gathered_profile_, list_profile_;
@@ -213,7 +213,7 @@ class Engine final : public Stepper {
   // the first shortlists): the largest -d . n over the box of the displacements' components.
   std::vector<double> wall_approach_;
   bool gather_layers_ = true;
-  // m: the shortlists' margin, a quarter of the skin (docs/performance.md, 2026-12-16,
+  // m: the shortlists' margin, a quarter of the skin (docs/results/performance/log-2026-12-14-to-24.md, 2026-12-16,
   // commit 0c7bdb4), and the positions at their making.
   double shortlist_margin_;
   std::vector<double> shortlist_x_, shortlist_y_, shortlist_z_;

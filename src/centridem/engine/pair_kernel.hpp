@@ -65,7 +65,7 @@ Isa best_isa();
 // The variants the engine times against each other on its first steps, keeping the fastest:
 // where the CPU has AVX-512, both AVX-512 ones and the AVX2 one (whether the hardware's
 // gathers pay, and whether the AVX2 variant's sphere records beat the wider vectors, depends
-// on the host: docs/performance.md, 2026-12-16 and 2026-12-18 on the Zen 5 host), else
+// on the host: docs/results/performance/log-2026-12-14-to-24.md, 2026-12-16 and 2026-12-18 on the Zen 5 host), else
 // best_isa() alone. At most max_tuning_candidates of them.
 inline constexpr std::size_t max_tuning_candidates = 3;
 std::vector<Isa> tuning_candidates();

@@ -250,7 +250,7 @@ void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
 // The grid's cells taken with the longest periodic direction slowest (z on a tie, as in the
 // search grid's own order): the blocks of a thread team are then slabs across that
 // direction, as thick as they can be, and the fewest particles have partners in another
-// thread's block, whose data moves between the cores' caches every step (docs/performance.md,
+// thread's block, whose data moves between the cores' caches every step (docs/results/performance/log-2026-12-14-to-24.md,
 // 2026-12-17, commit 8ba6c98). Within a cell, the particles' index order (counting sort):
 // deterministic.
 std::vector<std::uint32_t> NeighborList::spatial_order(const Particles& p, const Box& box) const {
