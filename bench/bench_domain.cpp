@@ -20,6 +20,7 @@
 #include <malloc.h>
 #include <mpi.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -82,15 +83,10 @@ int main(int argc, char** argv) {
     const long long steps = argc > 2 ? std::stoll(argv[2]) : 1500;
     const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
     if (steps <= 0 || repeats <= 0) throw std::invalid_argument("STEPS and REPEATS must be positive");
-    std::vector<std::string> sets = {"field.N=50"};
-    for (int a = 4; a < argc; ++a) sets.emplace_back(argv[a]);
-    const io::Case c = io::parse_case("", "bench_domain", sets);
-    const char* packing = std::getenv("PACKING");
-    System start = scenario::build_chute(c);
-    scenario::load_packing(start, packing ? packing : CENTRIDEM_SOURCE_DIR "/docs/results/paper/packings/packing-b6304f3cf084a659.bin");
-    const double H0 = bench::flow_height(c, start);
-    scenario::load_packing(start, argv[1]);
-    scenario::apply_flow_field(start, c, H0);
+    bench::FlowingState f = bench::flowing_state(argv[1], {argv + 4, argv + std::max(argc, 4)}, "bench_domain");
+    const io::Case& c = f.c;
+    System& start = f.start;
+    const double H0 = f.H0;
     if (const char* tile = std::getenv("TILE")) {
       int nx = 0, nz = 0;
       if (std::sscanf(tile, "%dx%d", &nx, &nz) != 2 || nx < 1 || nz < 1) throw std::invalid_argument("TILE=AxB expected");

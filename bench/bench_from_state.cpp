@@ -19,6 +19,7 @@
 // turn, several times each: a shared host's speed can drift by +-20% over minutes.
 #include <malloc.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -49,15 +50,9 @@ int main(int argc, char** argv) {
     const long long steps = argc > 2 ? std::stoll(argv[2]) : 1500;
     const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
     if (steps <= 0 || repeats <= 0) throw std::invalid_argument("STEPS and REPEATS must be positive");
-    std::vector<std::string> sets = {"field.N=50"};
-    for (int a = 4; a < argc; ++a) sets.emplace_back(argv[a]);
-    const io::Case c = io::parse_case("", "bench_from_state", sets);
-    const char* packing = std::getenv("PACKING");
-    System start = scenario::build_chute(c);
-    scenario::load_packing(start, packing ? packing : CENTRIDEM_SOURCE_DIR "/docs/results/paper/packings/packing-b6304f3cf084a659.bin");
-    const double H0 = bench::flow_height(c, start);
-    scenario::load_packing(start, argv[1]);
-    scenario::apply_flow_field(start, c, H0);
+    const bench::FlowingState f = bench::flowing_state(argv[1], {argv + 4, argv + std::max(argc, 4)}, "bench_from_state");
+    const io::Case& c = f.c;
+    const System& start = f.start;
     const double flowing = static_cast<double>(start.particles.flowing_count());
     for (int r = 0; r < repeats; ++r) {
       const std::size_t heap_before = heap_bytes();

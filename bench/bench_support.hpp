@@ -10,6 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
@@ -72,6 +75,27 @@ inline double flow_height(const io::Case& c, const System& s) {
   const Particles& p = s.particles;
   acc.add_snapshot({p.x, p.y, p.z, p.vx, p.vy, p.vz, p.radius, p.mass, p.fixed}, {});
   return measure::flow_height(acc.result()).h;
+}
+
+// What bench_from_state and bench_domain run: the study's default case with field.N=50 and
+// the given KEY=VALUE overrides, from `state` (a flowing state.bin) in the field of the
+// packing's H0 (PACKING, default the paper sweep's packing).
+struct FlowingState {
+  io::Case c;
+  System start;
+  double H0;  // m
+};
+inline FlowingState flowing_state(const char* state, const std::vector<std::string>& overrides, const char* name) {
+  std::vector<std::string> sets = {"field.N=50"};
+  sets.insert(sets.end(), overrides.begin(), overrides.end());
+  FlowingState f{io::parse_case("", name, sets), {}, 0.0};
+  const char* packing = std::getenv("PACKING");
+  f.start = scenario::build_chute(f.c);
+  scenario::load_packing(f.start, packing ? packing : CENTRIDEM_SOURCE_DIR "/docs/results/paper/packings/packing-b6304f3cf084a659.bin");
+  f.H0 = flow_height(f.c, f.start);
+  scenario::load_packing(f.start, state);
+  scenario::apply_flow_field(f.start, f.c, f.H0);
+  return f;
 }
 
 }  // namespace centridem::bench

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace centridem::io {
@@ -37,6 +38,8 @@ class BinaryWriter {
     bytes_.insert(bytes_.end(), p, p + v.size() * sizeof(T));
   }
   void put_string(const std::string& s) { put_vector(std::vector<char>(s.begin(), s.end())); }
+  // The payload so far (what another process receives, say).
+  const std::vector<char>& bytes() const { return bytes_; }
   // Writes magic + payload + checksum to `file` atomically, keeping the previous file as
   // `file.prev`.
   void write(const std::filesystem::path& file, const char (&magic)[9]) const;
@@ -53,6 +56,8 @@ class BinaryReader {
   // The same for a file of any of `magics`, 8 characters each: the current format and the
   // older ones its reader still understands. version() is the index of the file's magic.
   BinaryReader(const std::filesystem::path& file, std::initializer_list<std::string_view> magics);
+  // Over bytes made by a BinaryWriter and received whole (no magic, no checksum).
+  explicit BinaryReader(std::vector<char> bytes) : file_("(received bytes)"), bytes_(std::move(bytes)) {}
   std::size_t version() const { return version_; }
   template <class T>
   T get() {

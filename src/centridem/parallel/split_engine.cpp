@@ -12,11 +12,13 @@
 #include <cstring>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <unordered_map>
 
 #include <omp.h>
 
 #include "centridem/engine/engine.hpp"
+#include "centridem/io/binary.hpp"
 #include "centridem/parallel/domain.hpp"
 #endif
 
@@ -48,79 +50,51 @@ struct Message {
 
 void broadcast(Message& m) { MPI_Bcast(&m, sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD); }
 
-// A byte image of the system's state (no bodies), written on process 0 and read elsewhere.
-class Image {
- public:
-  template <class T>
-  void put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* b = reinterpret_cast<const char*>(&v);
-    bytes_.insert(bytes_.end(), b, b + sizeof v);
-  }
-  template <class T>
-  void put(const std::vector<T>& v) {
-    put(static_cast<std::uint64_t>(v.size()));
-    for (const T& e : v) put(e);
-  }
-  template <class T>
-  void get(T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    std::memcpy(&v, bytes_.data() + at_, sizeof v);
-    at_ += sizeof v;
-  }
-  template <class T>
-  void get(std::vector<T>& v) {
-    std::uint64_t n = 0;
-    get(n);
-    v.resize(n);
-    for (T& e : v) get(e);
-  }
-  void broadcast() {
-    std::uint64_t n = bytes_.size();
-    MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-    bytes_.resize(n);
-    MPI_Bcast(bytes_.data(), static_cast<int>(n), MPI_BYTE, 0, MPI_COMM_WORLD);
-    at_ = 0;
-  }
+// Every part of a system's state but its bodies, in one order: f takes each array of the
+// particles, then the other parts (each a trivially copyable value or a vector of them).
+template <class S, class F>
+void each_part(S& s, F&& f) {
+  s.particles.for_each_array(f);
+  f(s.particles.id_top);
+  f(s.contact_history);
+  f(s.box);
+  f(s.walls);
+  f(s.material);
+  f(s.wall_material);
+  f(s.law);
+  f(s.field);
+  f(s.dt);
+  f(s.time);
+  f(s.step);
+}
 
- private:
-  std::vector<char> bytes_;
-  std::size_t at_ = 0;
-};
+template <class T>
+struct is_vector : std::false_type {};
+template <class T>
+struct is_vector<std::vector<T>> : std::true_type {};
 
 // The whole system from process 0 to every process (in place on process 0).
 void broadcast_system(System& s) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  Image image;
-  if (rank == 0) {
-    s.particles.for_each_array([&](const auto& v) { image.put(v); });
-    image.put(s.particles.id_top);
-    image.put(s.contact_history);
-    image.put(s.box);
-    image.put(s.walls);
-    image.put(s.material);
-    image.put(s.wall_material);
-    image.put(s.law);
-    image.put(s.field);
-    image.put(s.dt);
-    image.put(s.time);
-    image.put(s.step);
-  }
-  image.broadcast();
+  io::BinaryWriter out;
+  if (rank == 0)
+    each_part(std::as_const(s), [&](const auto& v) {
+      if constexpr (is_vector<std::decay_t<decltype(v)>>::value) out.put_vector(v);
+      else out.put(v);
+    });
+  std::vector<char> bytes = out.bytes();
+  std::uint64_t n = bytes.size();
+  MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  bytes.resize(n);
+  MPI_Bcast(bytes.data(), static_cast<int>(n), MPI_BYTE, 0, MPI_COMM_WORLD);
   if (rank == 0) return;
-  s.particles.for_each_array([&](auto& v) { image.get(v); });
-  image.get(s.particles.id_top);
-  image.get(s.contact_history);
-  image.get(s.box);
-  image.get(s.walls);
-  image.get(s.material);
-  image.get(s.wall_material);
-  image.get(s.law);
-  image.get(s.field);
-  image.get(s.dt);
-  image.get(s.time);
-  image.get(s.step);
+  io::BinaryReader in(std::move(bytes));
+  each_part(s, [&](auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (is_vector<T>::value) v = in.template get_vector<typename T::value_type>();
+    else v = in.template get<T>();
+  });
 }
 
 Vec3 summed(const Vec3& v) {
