@@ -210,7 +210,7 @@ void NeighborList::build(const Particles& p, const Box& box, int t, int T) {
     // the same neighbour cell twice; such small boxes fall back to the all-pairs search.
     bool cells_ok = n > 64;
     for (int d = 0; d < 3; ++d) {
-      const double len = d == 0 ? L.x : d == 1 ? L.y : L.z;
+      const double len = component(L, d);
       if (box.periodic[d] && std::floor(len / reach) < 3) cells_ok = false;
     }
     grid_.reset();

@@ -11,8 +11,6 @@ namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-double component(const Vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
-
 }  // namespace
 
 int Bricks::index_along(int a, double v) const {

@@ -1,6 +1,8 @@
 #include "centridem/parallel/domain.hpp"
 
 #ifdef CENTRIDEM_HAVE_MPI
+#include "centridem/parallel/collectives.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -20,10 +22,7 @@ constexpr int ghost_tag = 29;
 constexpr int record_words = 15;
 // A ghost's update: position, velocity, spin.
 constexpr int update_words = 9;
-// A contact state on the wire: spring and rolling spring (the key travels apart, as an integer).
-constexpr int state_words = 6;
 
-double component(const Vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
 double coordinate(const Particles& p, std::size_t i, int a) { return a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i]; }
 
 void pack(const Particles& p, std::size_t i, std::vector<double>& out) {
@@ -159,13 +158,9 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
     bricks_ = even_bricks(options_.counts, whole.box, lo, hi);
   }
   axes_ = bricks_.cut_axes();
-  // Every process holds the whole: the planes from its histograms need no messages, and
-  // come out the same everywhere. (All particles count as owned here.)
-  if (options_.balance) {
-    Particles all = p;
-    for (auto& f : all.fixed) f = static_cast<std::uint8_t>(f & ~particle_flags::ghost);
-    place_all_planes(MPI_COMM_SELF, all, {}, bricks_, reach_);
-  }
+  // Every process holds the whole (which has no ghosts): the planes from its histograms need
+  // no messages, and come out the same everywhere.
+  if (options_.balance) place_all_planes(MPI_COMM_SELF, p, {}, bricks_, reach_);
 }
 
 System Domain::local_system(const System& whole) {
@@ -301,8 +296,7 @@ void Domain::send_away(Particles& p, std::vector<contact::HistoryEntry>& history
     pack(p, i, out[to]);
   }
   // Each state goes with the particles of its pair that leave, and stays if one stays.
-  std::vector<std::vector<std::uint64_t>> keys_out(size_);
-  std::vector<std::vector<double>> states_out(size_);
+  std::vector<std::vector<contact::HistoryEntry>> states_out(size_);
   std::vector<contact::HistoryEntry> kept;
   for (const contact::HistoryEntry& e : history) {
     const auto a = static_cast<std::uint32_t>(e.key >> 32), b = static_cast<std::uint32_t>(e.key);
@@ -311,28 +305,22 @@ void Domain::send_away(Particles& p, std::vector<contact::HistoryEntry>& history
       const auto it = destination.find(id);
       if (it == destination.end() || it->second == sent_to) continue;
       sent_to = it->second;
-      keys_out[sent_to].push_back(e.key);
-      states_out[sent_to].insert(states_out[sent_to].end(), {e.state.spring.x, e.state.spring.y, e.state.spring.z,
-                                                             e.state.rolling.x, e.state.rolling.y, e.state.rolling.z});
+      states_out[sent_to].push_back(e);
     }
     if (staying.count(a) || staying.count(b)) kept.push_back(e);
   }
   p.erase(leaving);
   const auto arrived = all_to_all(comm_, out, MPI_DOUBLE, &counts_);
-  const auto keys_in = all_to_all(comm_, keys_out, MPI_UINT64_T, &counts_);
-  const auto states_in = all_to_all(comm_, states_out, MPI_DOUBLE, &counts_);
+  const auto states_in = all_to_all(comm_, states_out, bytes_of<contact::HistoryEntry>(), &counts_);
   for (const auto& records : arrived)
     for (std::size_t k = 0; k + record_words <= records.size(); k += record_words) append(p, records.data() + k, 0);
   // A contact across a cut is known on both sides: the copy kept here wins, then the first
   // process's among those that sent one.
   std::unordered_set<std::uint64_t> known;
   for (const contact::HistoryEntry& e : kept) known.insert(e.key);
-  for (int r = 0; r < size_; ++r)
-    for (std::size_t k = 0; k < keys_in[r].size(); ++k) {
-      if (!known.insert(keys_in[r][k]).second) continue;
-      const double* s = states_in[r].data() + k * state_words;
-      kept.push_back({keys_in[r][k], {{s[0], s[1], s[2]}, {s[3], s[4], s[5]}}});
-    }
+  for (const auto& from : states_in)
+    for (const contact::HistoryEntry& e : from)
+      if (known.insert(e.key).second) kept.push_back(e);
   history = std::move(kept);
 }
 
@@ -418,16 +406,7 @@ Particles Domain::gather(const Particles& local, int root) const {
       pack(local, i, mine);
       mine.insert(mine.end(), {local.fx[i], local.fy[i], local.fz[i], local.tx[i], local.ty[i], local.tz[i]});
     }
-  int count = static_cast<int>(mine.size());
-  std::vector<int> counts(size_), offsets(size_);
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
-  int total = 0;
-  for (int r = 0; r < size_; ++r) {
-    offsets[r] = total;
-    total += counts[r];
-  }
-  std::vector<double> all(rank_ == root ? static_cast<std::size_t>(total) : 0);
-  MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, root, comm_);
+  const std::vector<double> all = gathered(comm_, mine, MPI_DOUBLE, root);
   unsigned top = local.id_top;
   MPI_Reduce(rank_ == root ? MPI_IN_PLACE : &top, &top, 1, MPI_UNSIGNED, MPI_MAX, root, comm_);
   Particles whole;
@@ -452,35 +431,11 @@ std::vector<contact::HistoryEntry> Domain::gather_history(const Particles& local
   std::unordered_set<std::uint32_t> own;
   for (std::size_t i = 0; i < local.size(); ++i)
     if (owned(local, i)) own.insert(local.id[i]);
-  std::vector<std::uint64_t> keys;
-  std::vector<double> states;
-  for (const contact::HistoryEntry& e : mine) {
+  std::vector<contact::HistoryEntry> kept;
+  for (const contact::HistoryEntry& e : mine)
     // The lower id's owner keeps a pair's; a wall's, the particle's.
-    if (!own.count(static_cast<std::uint32_t>(e.key >> 32))) continue;
-    keys.push_back(e.key);
-    states.insert(states.end(), {e.state.spring.x, e.state.spring.y, e.state.spring.z, e.state.rolling.x, e.state.rolling.y,
-                                 e.state.rolling.z});
-  }
-  int count = static_cast<int>(keys.size());
-  std::vector<int> counts(size_), offsets(size_), state_counts(size_), state_offsets(size_);
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
-  int total = 0;
-  for (int r = 0; r < size_; ++r) {
-    offsets[r] = total;
-    state_offsets[r] = total * state_words;
-    state_counts[r] = counts[r] * state_words;
-    total += counts[r];
-  }
-  std::vector<std::uint64_t> all_keys(rank_ == root ? static_cast<std::size_t>(total) : 0);
-  std::vector<double> all_states(all_keys.size() * state_words);
-  MPI_Gatherv(keys.data(), count, MPI_UINT64_T, all_keys.data(), counts.data(), offsets.data(), MPI_UINT64_T, root, comm_);
-  MPI_Gatherv(states.data(), count * state_words, MPI_DOUBLE, all_states.data(), state_counts.data(), state_offsets.data(),
-              MPI_DOUBLE, root, comm_);
-  std::vector<contact::HistoryEntry> all;
-  for (std::size_t k = 0; k < all_keys.size(); ++k) {
-    const double* s = all_states.data() + k * state_words;
-    all.push_back({all_keys[k], {{s[0], s[1], s[2]}, {s[3], s[4], s[5]}}});
-  }
+    if (own.count(static_cast<std::uint32_t>(e.key >> 32))) kept.push_back(e);
+  std::vector<contact::HistoryEntry> all = gathered(comm_, kept, bytes_of<contact::HistoryEntry>(), root);
   std::sort(all.begin(), all.end(), [](const contact::HistoryEntry& a, const contact::HistoryEntry& b) { return a.key < b.key; });
   return all;
 }

@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <cstring>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -19,6 +18,7 @@
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/binary.hpp"
+#include "centridem/parallel/collectives.hpp"
 #include "centridem/parallel/domain.hpp"
 #endif
 
@@ -118,43 +118,26 @@ struct Part {
   Part& operator=(const Part&) = delete;
 
   // The contacts this process keeps of the split's (each pair once: where its lower id is
-  // owned), as ids (a wall keeps its mark) with their branches and forces, flattened.
-  void contacts(std::vector<std::uint64_t>& ids, std::vector<double>& values) const {
+  // owned), with ids in place of indices (a wall keeps its mark).
+  std::vector<ContactSample> contacts() const {
     const Particles& p = local.particles;
-    for (const ContactSample& c : engine.contacts()) {
+    std::vector<ContactSample> kept;
+    for (ContactSample c : engine.contacts()) {
       const bool wall = c.j == ContactSample::wall || c.j == ContactSample::base_wall;
       const bool i_own = !particle_flags::is_ghost(p.fixed[c.i]);
       const bool j_own = wall || !particle_flags::is_ghost(p.fixed[c.j]);
-      const bool kept = i_own && j_own               ? true
+      const bool keep = i_own && j_own               ? true
                         : i_own                      ? p.id[c.i] < p.id[c.j]
                         : j_own && !wall             ? p.id[c.j] < p.id[c.i]
                                                      : false;
-      if (!kept) continue;
-      ids.push_back(p.id[c.i]);
-      ids.push_back(wall ? static_cast<std::uint64_t>(c.j) : p.id[c.j]);
-      values.insert(values.end(), {c.branch.x, c.branch.y, c.branch.z, c.force_on_i.x, c.force_on_i.y, c.force_on_i.z});
+      if (!keep) continue;
+      c.i = p.id[c.i];
+      if (!wall) c.j = p.id[c.j];
+      kept.push_back(c);
     }
+    return kept;
   }
 };
-
-// Gathers process-dependent vectors on process 0.
-template <class T>
-std::vector<T> gathered(const std::vector<T>& mine, MPI_Datatype type) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
-  int count = static_cast<int>(mine.size());
-  std::vector<int> counts(size), offsets(size);
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  int total = 0;
-  for (int r = 0; r < size; ++r) {
-    offsets[r] = total;
-    total += counts[r];
-  }
-  std::vector<T> all(rank == 0 ? static_cast<std::size_t>(total) : 0);
-  MPI_Gatherv(mine.data(), count, type, all.data(), counts.data(), offsets.data(), type, 0, MPI_COMM_WORLD);
-  return all;
-}
 
 // What every process does for a request; on process 0 `whole` is the scenario's system,
 // elsewhere the process's copy of it.
@@ -199,22 +182,15 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, s
       part->engine.set_base_force_sum(rank == 0 ? Vec3{m.value[0], m.value[1], m.value[2]} : Vec3{});
       return;
     case Request::contacts: {
-      std::vector<std::uint64_t> ids;
-      std::vector<double> values;
-      part->contacts(ids, values);
-      const auto all_ids = gathered(ids, MPI_UINT64_T);
-      const auto all_values = gathered(values, MPI_DOUBLE);
+      std::vector<ContactSample> all = gathered(MPI_COMM_WORLD, part->contacts(), bytes_of<ContactSample>(), 0);
       if (rank != 0 || !contacts) return;
-      std::unordered_map<std::uint64_t, std::size_t> index;
+      std::unordered_map<std::size_t, std::size_t> index;
       for (std::size_t i = 0; i < whole.particles.size(); ++i) index[whole.particles.id[i]] = i;
-      contacts->clear();
-      for (std::size_t k = 0; 2 * k < all_ids.size(); ++k) {
-        const std::uint64_t j = all_ids[2 * k + 1];
-        const bool wall = j == ContactSample::wall || j == ContactSample::base_wall;
-        const double* v = all_values.data() + 6 * k;
-        contacts->push_back({index.at(all_ids[2 * k]), wall ? static_cast<std::size_t>(j) : index.at(j), {v[0], v[1], v[2]},
-                             {v[3], v[4], v[5]}});
+      for (ContactSample& c : all) {
+        c.i = index.at(c.i);
+        if (c.j != ContactSample::wall && c.j != ContactSample::base_wall) c.j = index.at(c.j);
       }
+      *contacts = std::move(all);
       return;
     }
     case Request::destroy: part.reset(); return;
