@@ -251,10 +251,12 @@ TEST(Checkpoint, OlderFormatWithoutTheCentreOfMassStillResumes) {
   first.stop_requested = [&] { return samples == 2; };
   EXPECT_THROW(study::run_chute(c, first), run::Interrupted);
   // The same checkpoint as format 03 wrote it: its last fields (two Vec3 and an int, the
-  // contact history's count, zero for `linear`, and the phase position: two step counts and
-  // two Vec3) dropped. It was written at a sample, where the position follows from the rest.
+  // contact history's count, zero for `linear`, the phase position: two step counts and two
+  // Vec3, and the split state's length, zero on one process) dropped. It was written at a
+  // sample, where the position follows from the rest.
   std::string bytes = bytes_of(dir / "checkpoint.bin");
-  const std::size_t newer = 2 * sizeof(Vec3) + sizeof(int) + sizeof(std::uint64_t) + 2 * sizeof(long long) + 2 * sizeof(Vec3);
+  const std::size_t newer =
+      2 * sizeof(Vec3) + sizeof(int) + sizeof(std::uint64_t) + 2 * sizeof(long long) + 2 * sizeof(Vec3) + sizeof(std::uint64_t);
   std::string older = "CDEMCK03" + bytes.substr(8, bytes.size() - 16 - newer);
   const std::uint64_t sum = io::fnv1a(older.data(), older.size());
   older.append(reinterpret_cast<const char*>(&sum), sizeof sum);

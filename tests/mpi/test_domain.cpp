@@ -5,15 +5,22 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
+#include "centridem/io/checkpoint.hpp"
 #include "centridem/parallel/domain.hpp"
 #include "centridem/parallel/split_engine.hpp"
 #include "centridem/scenario/chute.hpp"
+#include "centridem/study/chute_run.hpp"
 
 namespace centridem {
 namespace {
@@ -82,6 +89,11 @@ Split split(const Flow& f, long long steps, parallel::DomainOptions options = {}
   engine.set_halo(nullptr);
   return out;
 }
+
+// Ends process 0's use of the split when it goes out of scope, however the test ends.
+struct FinishSplit {
+  ~FinishSplit() { parallel::finish_split(); }
+};
 
 // The same particles (by id) within `tolerance` (m) of each other, velocities within
 // `tolerance` per step of the time step.
@@ -198,9 +210,7 @@ TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
     parallel::serve_split();
     return;
   }
-  struct Finish {
-    ~Finish() { parallel::finish_split(); }
-  } finish;
+  FinishSplit finish;
   System alone_system = f.start;
   Engine alone(alone_system, f.skin);
   alone.reorder();
@@ -239,6 +249,107 @@ TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
     EXPECT_LT(norm(force - forces[k]), 1e-6 * norm(forces[k]) + 1e-15) << "pair " << k.first << " " << k.second;
   }
   EXPECT_EQ(split->history().size(), alone.history().size());
+}
+
+// Every array of the particles, as bytes.
+std::vector<char> bits_of(const Particles& p) {
+  io::BinaryWriter w;
+  p.for_each_array([&](const auto& v) { w.put_vector(v); });
+  return w.bytes();
+}
+
+// A SplitEngine made anew from a checkpoint's parts (the whole state, the contacts' states,
+// the basal force's sum) and the split's own state goes on on the uninterrupted run's bits;
+// without that state (another process count) it splits anew.
+TEST(Domain, ASplitResumedFromItsStateGoesOnOnTheSameBits) {
+  const Flow& f = flow("centrifugal+coriolis");
+  if (this_process() != 0) {
+    parallel::serve_split();
+    return;
+  }
+  FinishSplit finish;
+  const auto make = parallel::split_engines();
+  System whole = f.start;
+  auto split = make(whole, f.skin);
+  split->run(250);  // migrations on the way, at P > 1
+  System saved = whole;
+  saved.contact_history = split->history();
+  const Vec3 saved_sum = split->base_force_sum();
+  const std::vector<char> state = split->split_state();
+  EXPECT_FALSE(state.empty());
+  split->run(250);
+  const Vec3 sum = split->base_force_sum();
+  const auto history = split->history();
+  split.reset();
+
+  System again = saved;
+  io::HeldForces held(again.particles);
+  auto resumed = make(again, f.skin);
+  held.restore(again.particles);
+  resumed->set_base_force_sum(saved_sum);
+  EXPECT_FALSE(resumed->restore_split_state({}));
+  ASSERT_TRUE(resumed->restore_split_state(state));
+  resumed->run(250);
+  EXPECT_TRUE(bits_of(again.particles) == bits_of(whole.particles));
+  EXPECT_EQ(again.step, whole.step);
+  EXPECT_EQ(resumed->base_force_sum().x, sum.x);
+  EXPECT_EQ(resumed->base_force_sum().y, sum.y);
+  const auto resumed_history = resumed->history();
+  ASSERT_EQ(resumed_history.size(), history.size());
+  for (std::size_t k = 0; k < history.size(); ++k) {
+    ASSERT_EQ(resumed_history[k].key, history[k].key);
+    ASSERT_EQ(resumed_history[k].state.spring.x, history[k].state.spring.x);
+  }
+  // A state of another step is refused, and the engine goes on as it was.
+  EXPECT_FALSE(resumed->restore_split_state(state));
+}
+
+std::string bytes_in(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A chute case run over the processes, stopped in its flow and resumed from its checkpoint at
+// the same process count, ends on the uninterrupted run's bits (final state and results).
+TEST(Domain, AChuteRunStoppedAndResumedEndsOnTheSameBits) {
+  const Flow& f = flow("Ng");
+  if (this_process() != 0) {
+    parallel::serve_split();
+    return;
+  }
+  FinishSplit finish;
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("centridem-test-split-resume-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const double dt = f.start.dt;
+  const io::Case c = io::parse_case(
+      "", "test_domain",
+      {"field.N=50", "contact.model=linear-spring",
+       "run.packing=" CENTRIDEM_SOURCE_DIR "/docs/results/paper/ng_N50/state.bin", "run.steady=fixed",
+       "run.steady_time=" + std::to_string(300 * dt), "run.measure_time=" + std::to_string(100 * dt),
+       "run.measure_snapshots=2", "output.timeseries_interval=" + std::to_string(50 * dt)});
+  study::RunOptions whole;
+  whole.make_engine = parallel::split_engines();
+  whole.final_state = dir / "whole.bin";
+  const study::ChuteResult reference = study::run_chute(c, whole);
+
+  study::RunOptions first = whole;
+  first.checkpoint = dir / "checkpoint.bin";
+  first.final_state = dir / "resumed.bin";
+  int checks = 0;
+  first.stop_requested = [&] { return ++checks == 3; };
+  EXPECT_THROW(study::run_chute(c, first), run::Interrupted);
+  ASSERT_TRUE(fs::exists(first.checkpoint));
+  EXPECT_FALSE(fs::exists(first.final_state));
+  study::RunOptions second = first;
+  second.stop_requested = {};
+  second.resume = true;
+  const study::ChuteResult resumed = study::run_chute(c, second);
+  EXPECT_TRUE(bytes_in(dir / "whole.bin") == bytes_in(dir / "resumed.bin")) << "the final states differ";
+  EXPECT_EQ(resumed.steps, reference.steps);
+  EXPECT_EQ(resumed.mu_eff, reference.mu_eff);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -36,6 +36,15 @@ class Stepper {
   virtual std::vector<ContactSample> contacts() const = 0;
   // The contacts' states under their keys, sorted, each once: what a checkpoint stores.
   virtual std::vector<contact::HistoryEntry> history() const = 0;
+  // What a checkpoint keeps beside the whole system so that a run resumed on as many
+  // processes goes on on the same bits: a split's per-process state (each process's
+  // particles in its order, its ghosts, planes and anchors, contact states and basal force
+  // sum). Empty for the engine alone, whose whole system is all there is.
+  virtual std::vector<char> split_state() const { return {}; }
+  // Takes up split_state() of the same step, after the system was restored from the same
+  // checkpoint; false (nothing changed) if it is empty, of another process count or another
+  // step: the run then goes on from the whole system, split anew.
+  virtual bool restore_split_state(const std::vector<char>&) { return false; }
   // The contact kernel's variant in use (process 0's).
   virtual kernel::Isa kernel_isa() const = 0;
 };

@@ -42,5 +42,25 @@ std::vector<T> gathered(MPI_Comm comm, const std::vector<T>& mine, MPI_Datatype 
   return all;
 }
 
+// Part r of `parts` (on root, one per process; ignored elsewhere) on process r. Collective.
+inline std::vector<char> scattered(MPI_Comm comm, const std::vector<std::vector<char>>& parts, int root) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  std::vector<int> counts(size), offsets(size);
+  std::vector<char> flat;
+  if (rank == root)
+    for (int r = 0; r < size; ++r) {
+      counts[r] = static_cast<int>(parts[r].size());
+      offsets[r] = static_cast<int>(flat.size());
+      flat.insert(flat.end(), parts[r].begin(), parts[r].end());
+    }
+  int count = 0;
+  MPI_Scatter(counts.data(), 1, MPI_INT, &count, 1, MPI_INT, root, comm);
+  std::vector<char> mine(static_cast<std::size_t>(count));
+  MPI_Scatterv(flat.data(), counts.data(), offsets.data(), MPI_BYTE, mine.data(), count, MPI_BYTE, root, comm);
+  return mine;
+}
+
 }  // namespace centridem::parallel
 #endif

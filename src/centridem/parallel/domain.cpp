@@ -163,6 +163,55 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
   if (options_.balance) place_all_planes(MPI_COMM_SELF, p, {}, bricks_, reach_);
 }
 
+Domain::Domain(MPI_Comm comm, io::BinaryReader& in) : comm_(comm) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  if (in.get<int>() != size_) throw std::invalid_argument("the saved split is of another process count");
+  bricks_.count = in.get<std::array<int, 3>>();
+  for (auto& b : bricks_.bounds) b = in.get_vector<double>();
+  bricks_.box = in.get<Box>();
+  options_ = in.get<DomainOptions>();
+  skin_ = in.get<double>();
+  reach_ = in.get<double>();
+  axes_ = bricks_.cut_axes();
+  for (int a : axes_) {
+    anchor_[a] = in.get_vector<double>();
+    allowance_[a] = in.get_vector<double>();
+  }
+  peers_ = in.get_vector<int>();
+  for (auto* lists : {&send_index_, &receive_index_}) {
+    lists->resize(peers_.size());
+    for (auto& list : *lists) list = in.get_vector<std::uint32_t>();
+  }
+  send_buffer_.resize(peers_.size());
+  receive_buffer_.resize(peers_.size());
+  ghosts_ = in.get<std::size_t>();
+  counts_ = in.get<ExchangeCounts>();
+  imbalance_ = in.get<double>();
+  balance_due_ = in.get<bool>();
+}
+
+void Domain::save(io::BinaryWriter& out) const {
+  out.put(size_);
+  out.put(bricks_.count);
+  for (const auto& b : bricks_.bounds) out.put_vector(b);
+  out.put(bricks_.box);
+  out.put(options_);
+  out.put(skin_);
+  out.put(reach_);
+  for (int a : axes_) {
+    out.put_vector(anchor_[a]);
+    out.put_vector(allowance_[a]);
+  }
+  out.put_vector(peers_);
+  for (const auto* lists : {&send_index_, &receive_index_})
+    for (const auto& list : *lists) out.put_vector(list);
+  out.put(ghosts_);
+  out.put(counts_);
+  out.put(imbalance_);
+  out.put(balance_due_);
+}
+
 System Domain::local_system(const System& whole) {
   System local = whole;
   Particles& p = local.particles;

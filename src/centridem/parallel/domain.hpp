@@ -19,6 +19,7 @@
 
 #include "centridem/engine/halo.hpp"
 #include "centridem/engine/system.hpp"
+#include "centridem/io/binary.hpp"
 #include "centridem/parallel/bricks.hpp"
 
 namespace centridem::parallel {
@@ -48,6 +49,11 @@ class Domain final : public Halo {
   // Collective over comm: `whole` is the same system on every process, `skin` (m) the
   // engine's Verlet skin. Throws std::invalid_argument if the box cannot be cut so.
   Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions = {});
+  // The split as save() wrote it on this process (a checkpoint's), to go on from where it
+  // was: the same planes, ghosts and anchors, so the same migrations. Collective over comm,
+  // which must have as many processes as the saved one had.
+  Domain(MPI_Comm comm, io::BinaryReader& saved);
+  void save(io::BinaryWriter&) const;
 
   // This process's part of the whole system given to the constructor: its particles, then
   // their ghosts, the states of the contacts they are in, and all the rest (box, walls,

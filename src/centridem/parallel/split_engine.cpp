@@ -18,6 +18,7 @@
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/binary.hpp"
+#include "centridem/io/checkpoint.hpp"
 #include "centridem/parallel/collectives.hpp"
 #include "centridem/parallel/domain.hpp"
 #endif
@@ -38,8 +39,8 @@ void finish_split() {}
 namespace {
 
 // What process 0 asks of the others (and does itself at the same time).
-enum class Request : int { create, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
-                           set_base_force_sum, contacts, history, destroy, finish };
+enum class Request : int { create, restore, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
+                           set_base_force_sum, contacts, history, split_state, destroy, finish };
 struct Message {
   Request request = Request::finish;
   long long steps = 0;
@@ -107,15 +108,38 @@ Vec3 summed(const Vec3& v) {
 struct Part {
   Domain domain;
   System local;
+  // The saved forces, held while the engine's constructor computes its own.
+  std::optional<io::HeldForces> held;
   Engine engine;
   Part(const System& whole, double skin)
       : domain(MPI_COMM_WORLD, whole, skin), local(domain.local_system(whole)), engine(local, skin) {
     engine.set_halo(&domain);
     engine.reorder();
   }
+  // The part state() saved, with the rest of the system (box, walls, field, clock) the
+  // whole's: as a one-process run resumes, the engine made anew on the saved particles and
+  // states, and the next step opening with the saved forces.
+  Part(const System& whole, io::BinaryReader& saved, double skin)
+      : domain(MPI_COMM_WORLD, saved), local(saved_system(whole, saved)), held(local.particles), engine(local, skin) {
+    held->restore(local.particles);
+    held.reset();
+    engine.set_base_force_sum(saved.get<Vec3>());
+    engine.set_halo(&domain);
+  }
   ~Part() { engine.set_halo(nullptr); }
   Part(const Part&) = delete;
   Part& operator=(const Part&) = delete;
+
+  // What the second constructor takes up, after the domain's own.
+  std::vector<char> state() const {
+    io::BinaryWriter out;
+    domain.save(out);
+    local.particles.for_each_array([&](const auto& v) { out.put_vector(v); });
+    out.put(local.particles.id_top);
+    out.put_vector(engine.history());
+    out.put(engine.base_force_sum());
+    return out.bytes();
+  }
 
   // The contacts this process keeps of the split's (each pair once: where its lower id is
   // owned), with ids in place of indices (a wall keeps its mark).
@@ -137,12 +161,28 @@ struct Part {
     }
     return kept;
   }
+
+ private:
+  static System saved_system(const System& whole, io::BinaryReader& in) {
+    System s = whole;
+    s.particles.for_each_array([&](auto& v) { v = in.get_vector<typename std::decay_t<decltype(v)>::value_type>(); });
+    s.particles.id_top = in.get<decltype(s.particles.id_top)>();
+    s.contact_history = in.get_vector<contact::HistoryEntry>();
+    return s;
+  }
+};
+
+// What a request brings back to process 0 (or takes from it: the parts to restore).
+struct Answer {
+  Vec3 sum{};
+  std::vector<ContactSample>* contacts = nullptr;
+  std::vector<contact::HistoryEntry>* history = nullptr;
+  std::vector<std::vector<char>>* parts = nullptr;  // each process's Part::state()
 };
 
 // What every process does for a request; on process 0 `whole` is the scenario's system,
-// elsewhere the process's copy of it.
-void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, std::vector<ContactSample>* contacts,
-           std::vector<contact::HistoryEntry>* history) {
+// elsewhere the process's copy of it (the last create's).
+void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   switch (m.request) {
@@ -153,6 +193,27 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, s
       part.emplace(whole, m.skin);
       whole.contact_history.clear();  // the engines hold them now
       return;
+    case Request::restore: {
+      part.reset();
+      omp_set_num_threads(m.threads);
+      io::BinaryReader saved(scattered(MPI_COMM_WORLD, rank == 0 ? *answer.parts : std::vector<std::vector<char>>{}, 0));
+      part.emplace(whole, saved, m.skin);
+      whole.contact_history.clear();
+      return;
+    }
+    case Request::split_state: {
+      const std::vector<char> mine = part->state();
+      const std::vector<std::uint64_t> sizes = gathered(MPI_COMM_WORLD, std::vector<std::uint64_t>{mine.size()}, MPI_UINT64_T, 0);
+      const std::vector<char> all = gathered(MPI_COMM_WORLD, mine, MPI_BYTE, 0);
+      if (rank != 0) return;
+      answer.parts->clear();
+      std::size_t at = 0;
+      for (const std::uint64_t n : sizes) {
+        answer.parts->emplace_back(all.begin() + static_cast<std::ptrdiff_t>(at), all.begin() + static_cast<std::ptrdiff_t>(at + n));
+        at += n;
+      }
+      return;
+    }
     case Request::run: {
       part->engine.run(m.steps);
       // The ghosts as their owners are now (the steps left them at the last force
@@ -170,27 +231,27 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Vec3& result, s
     case Request::history: {
       auto states = part->domain.gather_history(part->local.particles, part->engine.history(), 0);
       if (rank == 0) {
-        if (m.request == Request::history && history) *history = std::move(states);
+        if (m.request == Request::history && answer.history) *answer.history = std::move(states);
         else whole.contact_history = std::move(states);
       }
       return;
     }
-    case Request::base_force: result = summed(part->engine.base_force()); return;
-    case Request::take_base_force_sum: result = summed(part->engine.take_base_force_sum()); return;
-    case Request::base_force_sum: result = summed(part->engine.base_force_sum()); return;
+    case Request::base_force: answer.sum = summed(part->engine.base_force()); return;
+    case Request::take_base_force_sum: answer.sum = summed(part->engine.take_base_force_sum()); return;
+    case Request::base_force_sum: answer.sum = summed(part->engine.base_force_sum()); return;
     case Request::set_base_force_sum:
       part->engine.set_base_force_sum(rank == 0 ? Vec3{m.value[0], m.value[1], m.value[2]} : Vec3{});
       return;
     case Request::contacts: {
       std::vector<ContactSample> all = gathered(MPI_COMM_WORLD, part->contacts(), bytes_of<ContactSample>(), 0);
-      if (rank != 0 || !contacts) return;
+      if (rank != 0 || !answer.contacts) return;
       std::unordered_map<std::size_t, std::size_t> index;
       for (std::size_t i = 0; i < whole.particles.size(); ++i) index[whole.particles.id[i]] = i;
       for (ContactSample& c : all) {
         c.i = index.at(c.i);
         if (c.j != ContactSample::wall && c.j != ContactSample::base_wall) c.j = index.at(c.j);
       }
-      *contacts = std::move(all);
+      *answer.contacts = std::move(all);
       return;
     }
     case Request::destroy: part.reset(); return;
@@ -240,39 +301,70 @@ class SplitEngine final : public Stepper {
   }
   std::size_t contact_count() const override { return contacts().size(); }
   std::vector<ContactSample> contacts() const override {
+    Answer a;
     std::vector<ContactSample> out;
+    a.contacts = &out;
     Message m{Request::contacts};
-    const_cast<SplitEngine&>(*this).ask(m, &out);
+    const_cast<SplitEngine&>(*this).ask(m, a);
     return out;
   }
   std::vector<contact::HistoryEntry> history() const override {
+    Answer a;
     std::vector<contact::HistoryEntry> out;
+    a.history = &out;
     Message m{Request::history};
-    const_cast<SplitEngine&>(*this).ask(m, nullptr, &out);
+    const_cast<SplitEngine&>(*this).ask(m, a);
     return out;
+  }
+  // The process count and step, then each process's part.
+  std::vector<char> split_state() const override {
+    Answer a;
+    std::vector<std::vector<char>> parts;
+    a.parts = &parts;
+    Message m{Request::split_state};
+    const_cast<SplitEngine&>(*this).ask(m, a);
+    io::BinaryWriter out;
+    out.put(static_cast<int>(parts.size()));
+    out.put(whole_.step);
+    for (const auto& part : parts) out.put_vector(part);
+    return out.bytes();
+  }
+  bool restore_split_state(const std::vector<char>& saved) override {
+    if (saved.empty()) return false;
+    io::BinaryReader in(saved);
+    const int processes = in.get<int>();
+    if (processes != split_world().size || in.get<long long>() != whole_.step) return false;
+    std::vector<std::vector<char>> parts(static_cast<std::size_t>(processes));
+    for (auto& part : parts) part = in.get_vector<char>();
+    Answer a;
+    a.parts = &parts;
+    Message m{Request::restore, 0, {}, part_skin_, threads_};
+    ask(m, a);
+    return true;
   }
   kernel::Isa kernel_isa() const override { return part_ ? part_->engine.kernel_isa() : kernel::best_isa(); }
 
  private:
-  void ask(Message& m, std::vector<ContactSample>* contacts = nullptr, std::vector<contact::HistoryEntry>* history = nullptr) {
+  void ask(Message& m, Answer& a) {
     if (m.request == Request::create) part_skin_ = m.skin;
     broadcast(m);
-    Vec3 result{};
-    serve(m, part_, whole_, result, contacts, history);
-    result_ = result;
+    serve(m, part_, whole_, a);
+  }
+  void ask(Message& m) {
+    Answer a;
+    ask(m, a);
   }
   Vec3 reduce(Request r) const {
     Message m{r};
-    auto& self = const_cast<SplitEngine&>(*this);
-    self.ask(m);
-    return result_;
+    Answer a;
+    const_cast<SplitEngine&>(*this).ask(m, a);
+    return a.sum;
   }
 
   System& whole_;
   int threads_;
   std::optional<Part> part_;
   double part_skin_ = 0;
-  Vec3 result_{};
 };
 
 }  // namespace
@@ -302,11 +394,11 @@ void serve_split() {
     Message m{};
     broadcast(m);
     if (m.request == Request::finish) return;
-    Vec3 result{};
+    Answer answer;
     // Every process meets the same failures (the split's decisions are everyone's): process 0
     // reports, the others wait for what it asks next.
     try {
-      serve(m, part, copy, result, nullptr, nullptr);
+      serve(m, part, copy, answer);
     } catch (const std::exception&) {
       part.reset();
     }

@@ -186,14 +186,17 @@ std::vector<std::vector<double>> get_sums(io::BinaryReader& in) {
 // 05: the contacts' states (contact history); a 04 checkpoint has none (its case's law has none).
 // 06: the phase position; older checkpoints were all written at a sample, where it follows
 // from the rest.
-constexpr char checkpoint_magic[9] = "CDEMCK06";
+// 07: a split run's per-process state (Stepper::split_state), empty for one process; a 06
+// checkpoint of a split run resumes split anew.
+constexpr char checkpoint_magic[9] = "CDEMCK07";
+constexpr char checkpoint_magic_06[9] = "CDEMCK06";
 constexpr char checkpoint_magic_05[9] = "CDEMCK05";
 constexpr char checkpoint_magic_04[9] = "CDEMCK04";
 constexpr char checkpoint_magic_03[9] = "CDEMCK03";
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ChuteResult& r,
                      const FlowDetector& f, const MeasurementState& m, const PhasePosition& position, const System& s,
-                     const std::vector<contact::HistoryEntry>& history) {
+                     const std::vector<contact::HistoryEntry>& history, const std::vector<char>& split_state) {
   io::BinaryWriter w;
   io::put_case(w, c);
   w.put(r.H0); w.put(r.settle_time); w.put(r.settled); w.put(r.packing_loaded); w.put(r.started_from_state);
@@ -213,14 +216,16 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
   w.put(m.centre_position_sum); w.put(m.centre_velocity_sum); w.put(m.centre_snapshots);
   w.put_vector(history);
   w.put(position);
+  w.put_vector(split_state);
   w.write(file, checkpoint_magic);
 }
 
 // Restores what save_checkpoint wrote; the forces too, so the next step is bit for bit the
-// one an uninterrupted run would take.
+// one an uninterrupted run would take (on one process, or on as many as split_state's).
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ChuteResult& r, FlowDetector& f,
-                     MeasurementState& m, PhasePosition& position, System& s) {
-  io::BinaryReader in(file, {checkpoint_magic, checkpoint_magic_05, checkpoint_magic_04, checkpoint_magic_03});
+                     MeasurementState& m, PhasePosition& position, System& s, std::vector<char>& split_state) {
+  io::BinaryReader in(file,
+                      {checkpoint_magic, checkpoint_magic_06, checkpoint_magic_05, checkpoint_magic_04, checkpoint_magic_03});
   io::check_case(in, c, file);
   r.H0 = in.get<double>(); r.settle_time = in.get<double>(); r.settled = in.get<bool>();
   r.packing_loaded = in.get<bool>(); r.started_from_state = in.get<bool>();
@@ -240,12 +245,13 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Chute
   m.block_snapshots = in.get_vector<int>();
   m.block_sums.resize(in.get<std::uint64_t>());
   for (auto& b : m.block_sums) b = get_sums(in);
-  if (in.version() <= 2) {
+  if (in.version() <= 3) {
     m.centre_position_sum = in.get<Vec3>(); m.centre_velocity_sum = in.get<Vec3>(); m.centre_snapshots = in.get<int>();
   }
-  s.contact_history = in.version() <= 1 ? in.get_vector<contact::HistoryEntry>() : std::vector<contact::HistoryEntry>{};
-  position = in.version() == 0 ? in.get<PhasePosition>()
+  s.contact_history = in.version() <= 2 ? in.get_vector<contact::HistoryEntry>() : std::vector<contact::HistoryEntry>{};
+  position = in.version() <= 1 ? in.get<PhasePosition>()
                                : PhasePosition{f.done ? 0 : s.step, s.step - m.k, Vec3{}, Vec3{}};
+  split_state = in.version() == 0 ? in.get_vector<char>() : std::vector<char>{};
   const std::size_t n = p.x.size();
   bool consistent = true;
   p.for_each_array([&](const auto& v) { consistent = consistent && v.size() == n; });
@@ -271,16 +277,18 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   r.dt = s.dt;
   long long first_step = 0;  // of this process: a resumed run starts counting at its checkpoint
   std::optional<io::HeldForces> held;
+  std::vector<char> split_state;
   if (opt.resume) {
     // A damaged checkpoint is refused, never half-loaded; the previous one is the fallback.
     io::load_checkpoint_or_previous(
         opt.checkpoint,
-        [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, flow, measurement, position, s); },
+        [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, flow, measurement, position, s, split_state); },
         [&] {
           r = ChuteResult{};
           r.dt = s.dt;
           flow = FlowDetector{};
           measurement = MeasurementState{};
+          split_state.clear();
         });
     held.emplace(s.particles);
     scenario::apply_flow_field(s, c, r.H0);
@@ -296,6 +304,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   if (held) {
     held->restore(s.particles);
     engine.set_base_force_sum(position.engine_force_sum);
+    engine.restore_split_state(split_state);
   } else {
     engine.reorder();
     if (!have_packing) {
@@ -357,7 +366,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
   auto checkpoint_now = [&] {
     if (!checkpoints) return;
     position.engine_force_sum = engine.base_force_sum();
-    save_checkpoint(opt.checkpoint, c, r, flow, measurement, position, s, engine.history());
+    save_checkpoint(opt.checkpoint, c, r, flow, measurement, position, s, engine.history(), engine.split_state());
     last_checkpoint = Clock::now();
     last_checkpoint_time = s.time;
   };
