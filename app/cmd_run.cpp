@@ -121,6 +121,23 @@ class SnapshotWriter {
   bool resume_;
 };
 
+// Under mpirun with more than one process: the engines of a run split over them, said with
+// how to stop it (mpirun does not pass Ctrl-C on: a clean stop is a signal to process 0).
+EngineMaker split_if_launched(const io::Case& c) {
+  const parallel::SplitWorld world = parallel::split_world();
+  if (world.size <= 1) return {};
+  fmt::print("split over {} processes (mpirun); to stop with a checkpoint: kill -TERM {}\n", world.size, ::getpid());
+  std::fflush(stdout);
+  return parallel::split_engines(static_cast<int>(c.run.threads));
+}
+
+// The command that resumes the run in `out`, with the launcher it was started with.
+std::string resume_command(const fs::path& out) {
+  const parallel::SplitWorld world = parallel::split_world();
+  return (world.size > 1 ? fmt::format("mpirun -np {} ", world.size) : std::string()) + "centridem run --resume " +
+         out.string();
+}
+
 // Progress, the stop signals, the checkpoints and (with output.vtu_interval > 0) the
 // snapshots of a finite experiment.
 scenario::ExperimentOptions experiment_options(const io::Case& c, const fs::path& out, ProgressPrinter& printer,
@@ -137,13 +154,14 @@ scenario::ExperimentOptions experiment_options(const io::Case& c, const fs::path
   opt.checkpoint = out / "checkpoint.bin";
   opt.checkpoint_wall_interval = checkpoint_interval;
   opt.resume = resume;
+  opt.make_engine = split_if_launched(c);
   return opt;
 }
 
 // A stopped finite experiment: how to resume it, or that there is nothing to resume from.
 int report_interruption(const run::Interrupted& e, const fs::path& out, const fs::path& checkpoint) {
   if (fs::exists(checkpoint))
-    fmt::print(stderr, "\n{}\nresume with: centridem run --resume {}\n", e.what(), out.string());
+    fmt::print(stderr, "\n{}\nresume with: {}\n", e.what(), resume_command(out));
   else
     fmt::print(stderr, "\n{}\nno checkpoint yet (the first is written at t = 0, after the settling): run the case "
                        "again to start over\n", e.what());
@@ -241,9 +259,6 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     throw io::CaseError("run: give a case file (or --resume DIR)");
   }
   const io::Case c = io::load_case(case_file, sets);
-  if (world.size > 1 && c.run.experiment != "chute")
-    throw io::CaseError(fmt::format("run.experiment = \"{}\" runs on one process: start it without mpirun (or with -np 1); "
-                                    "only the chute is split over processes so far", c.run.experiment));
   // Held to the end of the run: a second run in this folder (--force, --resume, a sweep's)
   // is refused before it writes anything. Taken before the folder's other checks, so that a
   // run in a busy folder is told who is busy there.
@@ -288,11 +303,7 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
   if (c.run.experiment == "column-collapse") return run_collapse_case(c, out, resume, checkpoint_interval);
   if (c.run.experiment == "apparatus") return run_apparatus_case(c, out, resume, checkpoint_interval);
   study::RunOptions opt;
-  if (world.size > 1) {
-    opt.make_engine = parallel::split_engines(static_cast<int>(c.run.threads));
-    // mpirun does not pass Ctrl-C on to the processes: a clean stop is a signal to process 0.
-    fmt::print("split over {} processes (mpirun); to stop with a checkpoint: kill -TERM {}\n", world.size, ::getpid());
-  }
+  opt.make_engine = split_if_launched(c);
   ProgressPrinter printer;
   opt.progress = [&](const run::Progress& p) { printer(p); };
   if (c.run.packing.empty()) opt.packing_cache = out / "packing.bin";
@@ -315,8 +326,7 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     return 1;
   } catch (const run::Interrupted& e) {
     if (fs::exists(out / "checkpoint.bin"))
-      fmt::print(stderr, "\n{}\nresume with: {}centridem run --resume {}\n", e.what(),
-                 world.size > 1 ? fmt::format("mpirun -np {} ", world.size) : "", out.string());
+      fmt::print(stderr, "\n{}\nresume with: {}\n", e.what(), resume_command(out));
     else
       fmt::print(stderr, "\n{}\nno checkpoint yet (one is written when the flow starts): run the case again to "
                          "start over\n", e.what());

@@ -20,6 +20,7 @@
 #include "centridem/parallel/domain.hpp"
 #include "centridem/parallel/split_engine.hpp"
 #include "centridem/scenario/chute.hpp"
+#include "centridem/scenario/column_collapse.hpp"
 #include "centridem/study/chute_run.hpp"
 
 namespace centridem {
@@ -302,6 +303,51 @@ TEST(Domain, ASplitResumedFromItsStateGoesOnOnTheSameBits) {
   }
   // A state of another step is refused, and the engine goes on as it was.
   EXPECT_FALSE(resumed->restore_split_state(state));
+}
+
+// A finite experiment: a column collapse's particles falling (in 1000 g) onto its rough floor
+// and against its gate (a body) and walls, split, as the engine alone has them: the forces
+// on the gate and on every wall, each contact counted once.
+TEST(Domain, AColumnBehindItsGateFeelsTheForcesOfTheEngineAlone) {
+  const io::Case c = io::parse_case(
+      "", "test_domain",
+      {"run.experiment=column-collapse", "field.scenario=Ng", "field.N=1000", "material.stiffness=100",
+       "contact.model=linear-spring", "collapse.column_length_d=10", "collapse.aspect_ratio=2",
+       "collapse.width_d=4", "collapse.floor=rough", "collapse.gate=removed"});
+  const System start = scenario::build_collapse(c);
+  const double skin = c.run.skin_d * c.material.diameter;
+  constexpr long long steps = 3000;
+  if (this_process() != 0) {
+    parallel::serve_split();
+    return;
+  }
+  FinishSplit finish;
+  System alone_system = start;
+  Engine alone(alone_system, skin);
+  alone.reorder();
+  alone.run(steps);
+  System whole = start;
+  const auto split = parallel::split_engines()(whole, skin);
+  split->run(steps);
+  expect_same_flow(alone_system, whole.particles, 1e-6 * c.material.diameter);
+  const Vec3 gate = alone.body_force(0);
+  ASSERT_GT(norm(gate), 0.0) << "the column has not reached its gate";
+  EXPECT_LT(norm(split->body_force(0) - gate), 1e-6 * norm(gate));
+  EXPECT_LT(norm(split->body_torque(0) - alone.body_torque(0)), 1e-6 * norm(alone.body_torque(0)) + 1e-30);
+  for (std::size_t k = 0; k < whole.walls.size(); ++k) {
+    const Vec3 wall = alone.wall_force(k);
+    EXPECT_LT(norm(split->wall_force(k) - wall), 1e-6 * norm(wall) + 1e-30) << "wall " << k;
+  }
+  // Every contact once, and every contact's state: those of a free particle with a floor
+  // particle another process owns too (that process does not compute the pair).
+  EXPECT_EQ(split->contact_count(), alone.contact_count());
+  EXPECT_EQ(split->contacts().size(), alone.contacts().size());
+  const auto history = split->history(), reference = alone.history();
+  ASSERT_EQ(history.size(), reference.size());
+  for (std::size_t k = 0; k < history.size(); ++k) {
+    ASSERT_EQ(history[k].key, reference[k].key);
+    EXPECT_LT(norm(history[k].state.spring - reference[k].state.spring), 1e-6 * c.material.diameter);
+  }
 }
 
 std::string bytes_in(const std::filesystem::path& f) {

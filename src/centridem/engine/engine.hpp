@@ -68,10 +68,10 @@ class Engine final : public Stepper {
   std::size_t contact_count() const override;
   // The force (N) the particles exert on body k of System::bodies and its torque (N m) about
   // the body's reference point (where it is now), from the last force computation.
-  Vec3 body_force(std::size_t k) const;
+  Vec3 body_force(std::size_t k) const override;
   // The force (N) the particles exert on plane wall k of System::walls, last force computation.
-  Vec3 wall_force(std::size_t k) const;
-  Vec3 body_torque(std::size_t k) const;
+  Vec3 wall_force(std::size_t k) const override;
+  Vec3 body_torque(std::size_t k) const override;
   // The contacts of the current state, each pair once, for stress measurements.
   std::vector<ContactSample> contacts() const override;
   // The contacts' states (tangential and rolling springs) under their keys, sorted: what a
@@ -255,5 +255,10 @@ class Engine final : public Stepper {
   }
   void carry_wall_history();
 };
+
+// What `make` makes of the system, or the engine alone if it is empty.
+inline std::unique_ptr<Stepper> make_stepper(const EngineMaker& make, System& system, double skin) {
+  return make ? make(system, skin) : std::make_unique<Engine>(system, skin);
+}
 
 }  // namespace centridem

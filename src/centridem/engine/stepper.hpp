@@ -3,6 +3,8 @@
 // engine split over several processes (parallel::SplitEngine), which looks the same from
 // process 0. A scenario that takes a Stepper runs either way.
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <vector>
 
 #include "centridem/contact/laws.hpp"
@@ -31,6 +33,12 @@ class Stepper {
   virtual Vec3 take_base_force_sum() = 0;
   virtual Vec3 base_force_sum() const = 0;
   virtual void set_base_force_sum(const Vec3&) = 0;
+  // The force (N) the particles exert on body k of System::bodies, its torque (N m) about the
+  // body's reference point, and the force on plane wall k of System::walls: from the last
+  // force computation.
+  virtual Vec3 body_force(std::size_t k) const = 0;
+  virtual Vec3 body_torque(std::size_t k) const = 0;
+  virtual Vec3 wall_force(std::size_t k) const = 0;
   // The contacts of the current state, each pair once (indices into system().particles).
   virtual std::size_t contact_count() const = 0;
   virtual std::vector<ContactSample> contacts() const = 0;
@@ -48,5 +56,9 @@ class Stepper {
   // The contact kernel's variant in use (process 0's).
   virtual kernel::Isa kernel_isa() const = 0;
 };
+
+// What makes the stepper of a scenario's system, with Verlet skin `skin` (m): a split's
+// (parallel/split_engine.hpp); an empty one means the engine alone (make_stepper).
+using EngineMaker = std::function<std::unique_ptr<Stepper>(System& system, double skin)>;
 
 }  // namespace centridem

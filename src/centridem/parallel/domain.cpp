@@ -480,11 +480,18 @@ std::vector<contact::HistoryEntry> Domain::gather_history(const Particles& local
   std::unordered_set<std::uint32_t> own;
   for (std::size_t i = 0; i < local.size(); ++i)
     if (owned(local, i)) own.insert(local.id[i]);
-  std::vector<contact::HistoryEntry> kept;
+  // A pair across a cut is known on both sides: the copy of the lower id's owner is the one
+  // kept (a wall's: the particle's owner's), the other only where the lower id's owner has
+  // none (a free particle's pair with a fixed one there, which that process does not compute).
+  std::vector<contact::HistoryEntry> first, second;
   for (const contact::HistoryEntry& e : mine)
-    // The lower id's owner keeps a pair's; a wall's, the particle's.
-    if (own.count(static_cast<std::uint32_t>(e.key >> 32))) kept.push_back(e);
-  std::vector<contact::HistoryEntry> all = gathered(comm_, kept, bytes_of<contact::HistoryEntry>(), root);
+    (own.count(static_cast<std::uint32_t>(e.key >> 32)) ? first : second).push_back(e);
+  std::vector<contact::HistoryEntry> all = gathered(comm_, first, bytes_of<contact::HistoryEntry>(), root);
+  const std::vector<contact::HistoryEntry> others = gathered(comm_, second, bytes_of<contact::HistoryEntry>(), root);
+  std::unordered_set<std::uint64_t> known;
+  for (const contact::HistoryEntry& e : all) known.insert(e.key);
+  for (const contact::HistoryEntry& e : others)
+    if (known.insert(e.key).second) all.push_back(e);
   std::sort(all.begin(), all.end(), [](const contact::HistoryEntry& a, const contact::HistoryEntry& b) { return a.key < b.key; });
   return all;
 }

@@ -64,7 +64,8 @@ class Domain final : public Halo {
   // elsewhere); the id counter is the largest of any process's. Collective.
   Particles gather(const Particles& local, int root) const;
   // The processes' contact states, on `root` sorted by key, each contact once (a pair across
-  // a cut is kept on both sides: the copy of the process owning the lower id). Collective.
+  // a cut is kept on both sides: the copy of the process owning the lower id, where it has
+  // one). Collective.
   std::vector<contact::HistoryEntry> gather_history(const Particles& local, const std::vector<contact::HistoryEntry>& mine,
                                                     int root) const;
 

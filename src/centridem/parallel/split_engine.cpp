@@ -28,7 +28,7 @@ namespace centridem::parallel {
 #ifndef CENTRIDEM_HAVE_MPI
 
 SplitWorld split_world() { return {}; }
-std::function<std::unique_ptr<Stepper>(System&, double)> split_engines(int) {
+EngineMaker split_engines(int) {
   throw std::runtime_error("this centridem was built without MPI: one process only");
 }
 void serve_split() {}
@@ -40,10 +40,11 @@ namespace {
 
 // What process 0 asks of the others (and does itself at the same time).
 enum class Request : int { create, restore, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
-                           set_base_force_sum, contacts, history, split_state, destroy, finish };
+                           set_base_force_sum, body_force, body_torque, wall_force, contacts, history, split_state,
+                           destroy, finish };
 struct Message {
   Request request = Request::finish;
-  long long steps = 0;
+  long long steps = 0;  // to run; the body or wall asked about
   double value[3] = {};
   double skin = 0;
   int threads = 1;  // each process's engine's, at a create
@@ -51,8 +52,8 @@ struct Message {
 
 void broadcast(Message& m) { MPI_Bcast(&m, sizeof m, MPI_BYTE, 0, MPI_COMM_WORLD); }
 
-// Every part of a system's state but its bodies, in one order: f takes each array of the
-// particles, then the other parts (each a trivially copyable value or a vector of them).
+// Every part of a system's state, in one order: f takes each array of the particles, then
+// the other parts (each a trivially copyable value or a vector of them, or the bodies).
 template <class S, class F>
 void each_part(S& s, F&& f) {
   s.particles.for_each_array(f);
@@ -67,6 +68,30 @@ void each_part(S& s, F&& f) {
   f(s.dt);
   f(s.time);
   f(s.step);
+  f(s.bodies);
+}
+
+void put_bodies(io::BinaryWriter& out, const std::vector<Body>& bodies) {
+  out.put<std::uint64_t>(bodies.size());
+  for (const Body& b : bodies) {
+    out.put_string(b.name);
+    out.put_vector(b.surface.triangles);
+    out.put(b.material);
+    out.put(b.motion);
+    out.put(b.reference);
+  }
+}
+
+std::vector<Body> get_bodies(io::BinaryReader& in) {
+  std::vector<Body> bodies(in.get<std::uint64_t>());
+  for (Body& b : bodies) {
+    b.name = in.get_string();
+    b.surface.triangles = in.get_vector<geometry::Triangle>();
+    b.material = in.get<contact::Material>();
+    b.motion = in.get<Motion>();
+    b.reference = in.get<Vec3>();
+  }
+  return bodies;
 }
 
 template <class T>
@@ -81,7 +106,9 @@ void broadcast_system(System& s) {
   io::BinaryWriter out;
   if (rank == 0)
     each_part(std::as_const(s), [&](const auto& v) {
-      if constexpr (is_vector<std::decay_t<decltype(v)>>::value) out.put_vector(v);
+      using T = std::decay_t<decltype(v)>;
+      if constexpr (std::is_same_v<T, std::vector<Body>>) put_bodies(out, v);
+      else if constexpr (is_vector<T>::value) out.put_vector(v);
       else out.put(v);
     });
   std::vector<char> bytes = out.bytes();
@@ -93,7 +120,8 @@ void broadcast_system(System& s) {
   io::BinaryReader in(std::move(bytes));
   each_part(s, [&](auto& v) {
     using T = std::decay_t<decltype(v)>;
-    if constexpr (is_vector<T>::value) v = in.template get_vector<typename T::value_type>();
+    if constexpr (std::is_same_v<T, std::vector<Body>>) v = get_bodies(in);
+    else if constexpr (is_vector<T>::value) v = in.template get_vector<typename T::value_type>();
     else v = in.template get<T>();
   });
 }
@@ -141,19 +169,22 @@ struct Part {
     return out.bytes();
   }
 
-  // The contacts this process keeps of the split's (each pair once: where its lower id is
-  // owned), with ids in place of indices (a wall keeps its mark).
+  // The contacts this process keeps of the split's, each pair once, with ids in place of
+  // indices (a wall keeps its mark). A pair across a cut is computed on both sides, and kept
+  // where its lower id is owned; but a free particle's pair with a fixed one (the base, a
+  // rough floor) that another process owns is computed here only (there both are fixed or
+  // ghosts, which no process pairs), and kept here.
   std::vector<ContactSample> contacts() const {
     const Particles& p = local.particles;
     std::vector<ContactSample> kept;
+    auto keeps = [&](std::size_t own, std::size_t ghost) {
+      return p.id[own] < p.id[ghost] || particle_flags::is_base(p.fixed[ghost]);
+    };
     for (ContactSample c : engine.contacts()) {
       const bool wall = c.j == ContactSample::wall || c.j == ContactSample::base_wall;
       const bool i_own = !particle_flags::is_ghost(p.fixed[c.i]);
       const bool j_own = wall || !particle_flags::is_ghost(p.fixed[c.j]);
-      const bool keep = i_own && j_own               ? true
-                        : i_own                      ? p.id[c.i] < p.id[c.j]
-                        : j_own && !wall             ? p.id[c.j] < p.id[c.i]
-                                                     : false;
+      const bool keep = i_own && j_own ? true : i_own ? keeps(c.i, c.j) : j_own ? keeps(c.j, c.i) : false;
       if (!keep) continue;
       c.i = p.id[c.i];
       if (!wall) c.j = p.id[c.j];
@@ -239,6 +270,10 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer)
     case Request::base_force: answer.sum = summed(part->engine.base_force()); return;
     case Request::take_base_force_sum: answer.sum = summed(part->engine.take_base_force_sum()); return;
     case Request::base_force_sum: answer.sum = summed(part->engine.base_force_sum()); return;
+    // Bodies and walls act on own particles only (engine/halo.hpp): each contact once.
+    case Request::body_force: answer.sum = summed(part->engine.body_force(static_cast<std::size_t>(m.steps))); return;
+    case Request::body_torque: answer.sum = summed(part->engine.body_torque(static_cast<std::size_t>(m.steps))); return;
+    case Request::wall_force: answer.sum = summed(part->engine.wall_force(static_cast<std::size_t>(m.steps))); return;
     case Request::set_base_force_sum:
       part->engine.set_base_force_sum(rank == 0 ? Vec3{m.value[0], m.value[1], m.value[2]} : Vec3{});
       return;
@@ -262,8 +297,6 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer)
 class SplitEngine final : public Stepper {
  public:
   SplitEngine(System& whole, double skin, int threads) : whole_(whole), threads_(threads) {
-    if (!whole.bodies.empty())
-      throw std::invalid_argument("bodies are not split over processes yet: run this case on one process");
     Message m{Request::create, 0, {}, skin, threads_};
     ask(m);
   }
@@ -293,6 +326,9 @@ class SplitEngine final : public Stepper {
   }
   void reorder() override {}  // each process's engine keeps its own particles in order
   Vec3 base_force() const override { return reduce(Request::base_force); }
+  Vec3 body_force(std::size_t k) const override { return reduce(Request::body_force, k); }
+  Vec3 body_torque(std::size_t k) const override { return reduce(Request::body_torque, k); }
+  Vec3 wall_force(std::size_t k) const override { return reduce(Request::wall_force, k); }
   Vec3 take_base_force_sum() override { return reduce(Request::take_base_force_sum); }
   Vec3 base_force_sum() const override { return reduce(Request::base_force_sum); }
   void set_base_force_sum(const Vec3& v) override {
@@ -354,8 +390,8 @@ class SplitEngine final : public Stepper {
     Answer a;
     ask(m, a);
   }
-  Vec3 reduce(Request r) const {
-    Message m{r};
+  Vec3 reduce(Request r, std::size_t element = 0) const {
+    Message m{r, static_cast<long long>(element)};
     Answer a;
     const_cast<SplitEngine&>(*this).ask(m, a);
     return a.sum;
@@ -380,7 +416,7 @@ SplitWorld split_world() {
   return world;
 }
 
-std::function<std::unique_ptr<Stepper>(System&, double)> split_engines(int threads) {
+EngineMaker split_engines(int threads) {
   if (threads <= 0) threads = std::max(1, omp_get_num_procs() / std::max(1, split_world().local_size));
   return [threads](System& whole, double skin) -> std::unique_ptr<Stepper> {
     return std::make_unique<SplitEngine>(whole, skin, threads);

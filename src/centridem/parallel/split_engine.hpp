@@ -26,8 +26,7 @@ SplitWorld split_world();
 
 // On process 0: makes the SplitEngines of a run (skin: the Verlet skin, m), each process's
 // engine with `threads` OpenMP threads (0: this machine's cores shared among its processes).
-// The system must have no bodies (they are not split yet: throws std::invalid_argument).
-std::function<std::unique_ptr<Stepper>(System&, double skin)> split_engines(int threads = 0);
+EngineMaker split_engines(int threads = 0);
 // On every other process: serves process 0's SplitEngines until finish_split.
 void serve_split();
 // On process 0, at the end, however the run ended: the others return from serve_split.

@@ -42,10 +42,13 @@ struct ExchangeState {
   std::mt19937_64 rng;
 };
 
-constexpr char checkpoint_magic[9] = "CDEMAP01";
+// 02: a split run's per-process state (Stepper::split_state) at the end, empty on one process.
+constexpr char checkpoint_magic[9] = "CDEMAP02";
+constexpr char checkpoint_magic_01[9] = "CDEMAP01";
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const ApparatusResult& r,
-                     const ExchangeState& x, const System& s, const std::vector<contact::HistoryEntry>& history) {
+                     const ExchangeState& x, const System& s, const std::vector<contact::HistoryEntry>& history,
+                     const std::vector<char>& split_state) {
   io::BinaryWriter w;
   io::put_case(w, c);
   w.put(r.filled); w.put(r.settle_time); w.put(r.settled); w.put(r.poured); w.put(r.removed);
@@ -62,14 +65,15 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
   rng << x.rng;
   w.put_string(rng.str());
   io::put_state(w, s, history);
+  w.put_vector(split_state);
   w.write(file, checkpoint_magic);
 }
 
 // Restores what save_checkpoint wrote, the forces too, so that the next step is the one an
 // uninterrupted run would take.
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, ApparatusResult& r, ExchangeState& x,
-                     System& s) {
-  io::BinaryReader in(file, checkpoint_magic);
+                     System& s, std::vector<char>& split_state) {
+  io::BinaryReader in(file, {checkpoint_magic, checkpoint_magic_01});
   io::check_case(in, c, file);
   r.filled = in.get<long long>(); r.settle_time = in.get<double>(); r.settled = in.get<bool>();
   r.poured = in.get<long long>(); r.removed = in.get<long long>();
@@ -86,7 +90,9 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Appar
   std::istringstream rng(in.get_string());
   rng >> x.rng;
   bool consistent = io::get_state(in, s) && !rng.fail() && x.poured_by.size() == c.regions.size() &&
-                    !r.timeseries.empty() && in.at_end();
+                    !r.timeseries.empty();
+  split_state = in.version() == 0 ? in.get_vector<char>() : std::vector<char>{};
+  consistent = consistent && in.at_end();
   for (const ApparatusRow& row : r.timeseries)
     consistent = consistent && row.force.size() == c.bodies.size() && row.wall_force.size() == s.walls.size();
   if (!consistent) throw std::runtime_error(file.string() + " is inconsistent (its sizes do not fit the case)");
@@ -259,13 +265,15 @@ ApparatusResult run_apparatus(const io::Case& c, const ExperimentOptions& opt) {
                   std::mt19937_64(static_cast<std::uint64_t>(c.run.seed) ^ 0x9E3779B97F4A7C15ull)};
   System s = opt.resume ? apparatus_system(c) : build_apparatus(c, hooks);
   std::optional<io::HeldForces> held;
+  std::vector<char> split_state;
   if (opt.resume) {
     // A damaged checkpoint is refused, never half-loaded; the previous one is the fallback.
     io::load_checkpoint_or_previous(
-        opt.checkpoint, [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, x, s); },
+        opt.checkpoint, [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, x, s, split_state); },
         [&] {
           r = ApparatusResult{};
           s = apparatus_system(c);
+          split_state.clear();
         });
     held.emplace(s.particles);
     for (std::size_t k = 0; k < s.bodies.size(); ++k) s.bodies[k].motion = body_motion(c.bodies[k], x.release);
@@ -273,9 +281,11 @@ ApparatusResult run_apparatus(const io::Case& c, const ExperimentOptions& opt) {
   for (const Body& b : s.bodies) r.bodies.push_back(b.name);
   r.walls = apparatus_wall_names(c);
   r.dt = s.dt;
-  Engine engine(s, c.run.skin_d * d);
+  const std::unique_ptr<Stepper> stepper = make_stepper(opt.make_engine, s, c.run.skin_d * d);
+  Stepper& engine = *stepper;
   if (held) {
     held->restore(s.particles);
+    engine.restore_split_state(split_state);
   } else {
     r.filled = static_cast<long long>(s.particles.size());
     engine.reorder();
@@ -332,7 +342,8 @@ ApparatusResult run_apparatus(const io::Case& c, const ExperimentOptions& opt) {
     for (std::size_t k = 0; k < s.walls.size(); ++k) row.wall_force.push_back(engine.wall_force(k));
     r.timeseries.push_back(std::move(row));
   };
-  Checkpoints checkpoints(opt, [&](const std::filesystem::path& f) { save_checkpoint(f, c, r, x, s, engine.history()); });
+  Checkpoints checkpoints(opt, [&](const std::filesystem::path& f) { save_checkpoint(f, c, r, x, s, engine.history(), engine.split_state());
+  });
   if (!opt.resume) {
     snapshot();
     exchange();

@@ -41,7 +41,9 @@ struct CollapseClock {
   bool moved = false;          // the kinetic energy has risen a hundredfold above rest
 };
 
-constexpr char checkpoint_magic[9] = "CDEMCC01";
+// 02: a split run's per-process state (Stepper::split_state) at the end, empty on one process.
+constexpr char checkpoint_magic[9] = "CDEMCC02";
+constexpr char checkpoint_magic_01[9] = "CDEMCC01";
 
 void put_profile(io::BinaryWriter& w, const DepositProfile& p) {
   w.put(p.time);
@@ -57,7 +59,8 @@ DepositProfile get_profile(io::BinaryReader& in) {
 }
 
 void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const CollapseResult& r,
-                     const CollapseClock& clock, const System& s, const std::vector<contact::HistoryEntry>& history) {
+                     const CollapseClock& clock, const System& s, const std::vector<contact::HistoryEntry>& history,
+                     const std::vector<char>& split_state) {
   io::BinaryWriter w;
   io::put_case(w, c);
   w.put(r.settle_time); w.put(r.settled); w.put(r.H0); w.put(r.aspect_ratio); w.put(r.flowing_particles);
@@ -71,12 +74,13 @@ void save_checkpoint(const std::filesystem::path& file, const io::Case& c, const
   for (const DepositProfile& p : r.profiles) put_profile(w, p);
   w.put(clock);
   io::put_state(w, s, history);
+  w.put_vector(split_state);
   w.write(file, checkpoint_magic);
 }
 
 void load_checkpoint(const std::filesystem::path& file, const io::Case& c, CollapseResult& r, CollapseClock& clock,
-                     System& s) {
-  io::BinaryReader in(file, checkpoint_magic);
+                     System& s, std::vector<char>& split_state) {
+  io::BinaryReader in(file, {checkpoint_magic, checkpoint_magic_01});
   io::check_case(in, c, file);
   r.settle_time = in.get<double>(); r.settled = in.get<bool>(); r.H0 = in.get<double>();
   r.aspect_ratio = in.get<double>(); r.flowing_particles = in.get<long long>();
@@ -90,7 +94,9 @@ void load_checkpoint(const std::filesystem::path& file, const io::Case& c, Colla
   r.profiles.resize(in.get<std::uint64_t>());
   for (DepositProfile& p : r.profiles) p = get_profile(in);
   clock = in.get<CollapseClock>();
-  bool consistent = io::get_state(in, s) && !r.timeseries.empty() && !r.profiles.empty() && in.at_end();
+  bool consistent = io::get_state(in, s) && !r.timeseries.empty() && !r.profiles.empty();
+  split_state = in.version() == 0 ? in.get_vector<char>() : std::vector<char>{};
+  consistent = consistent && in.at_end();
   for (const CollapseRow& row : r.timeseries) consistent = consistent && row.body_forces.size() == c.bodies.size();
   if (!consistent) throw std::runtime_error(file.string() + " is inconsistent (its sizes do not fit the case)");
 }
@@ -243,20 +249,23 @@ CollapseResult run_collapse(const io::Case& c, const ExperimentOptions& opt) {
   CollapseClock clock;
   System s = opt.resume ? collapse_system(c) : build_collapse(c, hooks);
   std::optional<io::HeldForces> held;
+  std::vector<char> split_state;
   if (opt.resume) {
     io::load_checkpoint_or_previous(
-        opt.checkpoint, [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, clock, s); },
+        opt.checkpoint, [&](const std::filesystem::path& f) { load_checkpoint(f, c, r, clock, s, split_state); },
         [&] {
           r = CollapseResult{};
           r.layout = collapse_layout(c);
           s = collapse_system(c);
+          split_state.clear();
         });
     held.emplace(s.particles);
     release_bodies(s, c, l, clock.release);
   }
   r.dt = s.dt;
   for (const io::BodySpec& b : c.bodies) r.bodies.push_back(b.name);
-  Engine engine(s, c.run.skin_d * d);
+  const std::unique_ptr<Stepper> stepper = make_stepper(opt.make_engine, s, c.run.skin_d * d);
+  Stepper& engine = *stepper;
   const double g = c.field.N * standard_gravity;
   const double m_g_d = sphere_mass(0.5 * d, c.material.density) * g * d;
   auto snapshot = [&] {
@@ -264,6 +273,7 @@ CollapseResult run_collapse(const io::Case& c, const ExperimentOptions& opt) {
   };
   if (held) {
     held->restore(s.particles);
+    engine.restore_split_state(split_state);
   } else {
     r.flowing_particles = static_cast<long long>(s.particles.flowing_count());
     engine.reorder();
@@ -303,7 +313,8 @@ CollapseResult run_collapse(const io::Case& c, const ExperimentOptions& opt) {
     r.at_rest = clock.moved && ke < rest && !gate.motion.present(s.time);
     return !r.at_rest;
   };
-  Checkpoints checkpoints(opt, [&](const std::filesystem::path& f) { save_checkpoint(f, c, r, clock, s, engine.history()); });
+  Checkpoints checkpoints(opt, [&](const std::filesystem::path& f) { save_checkpoint(f, c, r, clock, s, engine.history(), engine.split_state());
+  });
   if (!held) {
     sample();
     checkpoints.now();  // a stop from here on resumes after the settling

@@ -7,6 +7,7 @@
 #include <string>
 #include <utility>
 
+#include "centridem/engine/stepper.hpp"
 #include "centridem/engine/system.hpp"
 #include "centridem/run/loop.hpp"
 
@@ -24,6 +25,9 @@ struct ExperimentOptions {
   std::filesystem::path checkpoint;
   double checkpoint_wall_interval = 600;
   bool resume = false;
+  // What steps the system; none: the engine alone (parallel::split_engines spreads the run
+  // over MPI processes).
+  EngineMaker make_engine;
 };
 
 // A finite experiment's checkpoints, from ExperimentOptions: `save(file)` writes one.

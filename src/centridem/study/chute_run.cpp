@@ -297,8 +297,7 @@ ChuteResult run_chute(const io::Case& c, const RunOptions& opt) {
     r.packing_loaded = true;
     r.settled = true;
   }
-  const std::unique_ptr<Stepper> stepper =
-      opt.make_engine ? opt.make_engine(s, c.run.skin_d * d) : std::make_unique<Engine>(s, c.run.skin_d * d);
+  const std::unique_ptr<Stepper> stepper = make_stepper(opt.make_engine, s, c.run.skin_d * d);
   Stepper& engine = *stepper;
   first_step = s.step;
   if (held) {

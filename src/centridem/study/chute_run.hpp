@@ -47,7 +47,7 @@ struct RunOptions {
   std::function<bool()> stop_requested;
   // What steps the system (the engine over `system` with Verlet skin `skin`, m); none: the
   // engine alone. parallel::SplitEngine spreads the run over MPI processes.
-  std::function<std::unique_ptr<Stepper>(System& system, double skin)> make_engine;
+  EngineMaker make_engine;
 };
 
 // Thrown when the state has gone unphysical (NaN, overlaps too deep, a particle out of the
