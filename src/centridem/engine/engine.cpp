@@ -243,8 +243,6 @@ void Engine::permute_particles(const std::vector<std::uint32_t>& order) {
   if (halo_) halo_->permuted(order);
 }
 
-// Per particle: one for its integration if it moves, and one per shortlist entry it is in
-// (the pair forces a step computes), from the current shortlists.
 std::vector<double> Engine::work_estimate() const {
   const Particles& p = sys_.particles;
   std::vector<double> work(p.size());

@@ -81,6 +81,9 @@ class Engine final : public Stepper {
   // The heap (bytes) the contact history holds now: the shortlists' keys and state columns,
   // the wall contacts' lists, the states carried between shortlists.
   std::size_t history_bytes() const;
+  // Per particle, its share of a step's cost as a split balances it: one for its integration
+  // if it moves, and one per shortlist entry it is in (the pair forces a step computes).
+  std::vector<double> work_estimate() const;
 
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
@@ -115,7 +118,6 @@ class Engine final : public Stepper {
   // A split's exchange of the step (set_halo): the ghosts anew, or a migration, after which
   // the list, the shortlists and the states carried between them are made anew.
   void exchange_with_halo();
-  std::vector<double> work_estimate() const;
   void sum_forces(int t, std::size_t begin, std::size_t end, bool update);
   int prepare_team();
   NeighborList::Layers merged_layers(int T) const;
