@@ -1,6 +1,6 @@
 // The split's load balance on a non-uniform sample: a column collapse over the processes of
 // mpirun (parallel/domain.hpp), once with the planes moving to even out the work
-// (DomainOptions::balance) and once with them held where the first step put them.
+// (DomainOptions::balance) and once with them evenly spaced over the sample and held.
 //
 //   mpirun -np P build/bench_balance [STEPS [CHUNKS [KEY=VALUE...]]]
 //   OMP_NUM_THREADS=1 mpirun -np 2 build/bench_balance 400000 40 collapse.width_d=20
