@@ -128,7 +128,16 @@ EngineMaker split_if_launched(const io::Case& c) {
   if (world.size <= 1) return {};
   fmt::print("split over {} processes (mpirun); to stop with a checkpoint: kill -TERM {}\n", world.size, ::getpid());
   std::fflush(stdout);
-  return parallel::split_engines(static_cast<int>(c.run.threads));
+  return parallel::split_engines(static_cast<int>(c.run.threads), [](const parallel::SplitReport& r) {
+    if (r.steps == 0) return;
+    fmt::print("\nsplit over {} processes, bricks {}x{}x{} ({} split{} of the whole): {} migrations in {} steps, {} "
+               "moving the planes; ghosts {:.1f}% of the particles, work imbalance {:.3f} at the last migration; "
+               "{:.0f}% of the steps' wall time in the split's exchanges and waits\n",
+               r.processes, r.bricks[0], r.bricks[1], r.bricks[2], r.splits, r.splits == 1 ? "" : "s", r.migrations,
+               r.steps, r.rebalances, 100 * r.ghosts, r.imbalance,
+               r.run_seconds > 0 ? 100 * r.exchange_seconds / r.run_seconds : 0.0);
+    std::fflush(stdout);
+  });
 }
 
 // The command that resumes the run in `out`, with the launcher it was started with.

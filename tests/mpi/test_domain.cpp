@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
@@ -216,7 +217,8 @@ TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
   Engine alone(alone_system, f.skin);
   alone.reorder();
   System whole = f.start;
-  const auto split = parallel::split_engines()(whole, f.skin);
+  std::optional<parallel::SplitReport> report;
+  auto split = parallel::split_engines(0, [&](const parallel::SplitReport& r) { report = r; })(whole, f.skin);
   for (Stepper* e : {static_cast<Stepper*>(&alone), split.get()}) {
     e->run(150);
     // The scenario stops the flow and lets it go on (a refresh): the states stay.
@@ -250,6 +252,16 @@ TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
     EXPECT_LT(norm(force - forces[k]), 1e-6 * norm(forces[k]) + 1e-15) << "pair " << k.first << " " << k.second;
   }
   EXPECT_EQ(split->history().size(), alone.history().size());
+  // What the split reports at its end: the two splits (the first, the refresh's), the steps
+  // of both, the migrations of every step (the first's at least), the ghosts.
+  split.reset();
+  ASSERT_TRUE(report);
+  EXPECT_EQ(report->processes, process_count());
+  EXPECT_EQ(report->splits, 2);
+  EXPECT_EQ(report->steps, 200);
+  EXPECT_GE(report->migrations, process_count() > 1 ? 2 : 0);
+  EXPECT_EQ(report->ghosts > 0, process_count() > 1);
+  EXPECT_GT(report->run_seconds, report->exchange_seconds);
 }
 
 // Every array of the particles, as bytes.

@@ -186,7 +186,6 @@ Domain::Domain(MPI_Comm comm, io::BinaryReader& in) : comm_(comm) {
   send_buffer_.resize(peers_.size());
   receive_buffer_.resize(peers_.size());
   ghosts_ = in.get<std::size_t>();
-  counts_ = in.get<ExchangeCounts>();
   imbalance_ = in.get<double>();
   balance_due_ = in.get<bool>();
 }
@@ -207,7 +206,6 @@ void Domain::save(io::BinaryWriter& out) const {
   for (const auto* lists : {&send_index_, &receive_index_})
     for (const auto& list : *lists) out.put_vector(list);
   out.put(ghosts_);
-  out.put(counts_);
   out.put(imbalance_);
   out.put(balance_due_);
 }

@@ -50,8 +50,8 @@ class Domain final : public Halo {
   // engine's Verlet skin. Throws std::invalid_argument if the box cannot be cut so.
   Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions = {});
   // The split as save() wrote it on this process (a checkpoint's), to go on from where it
-  // was: the same planes, ghosts and anchors, so the same migrations. Collective over comm,
-  // which must have as many processes as the saved one had.
+  // was: the same planes, ghosts and anchors, so the same migrations (its counts start
+  // afresh). Collective over comm, which must have as many processes as the saved one had.
   Domain(MPI_Comm comm, io::BinaryReader& saved);
   void save(io::BinaryWriter&) const;
 

@@ -28,7 +28,7 @@ namespace centridem::parallel {
 #ifndef CENTRIDEM_HAVE_MPI
 
 SplitWorld split_world() { return {}; }
-EngineMaker split_engines(int) {
+EngineMaker split_engines(int, std::function<void(const SplitReport&)>) {
   throw std::runtime_error("this centridem was built without MPI: one process only");
 }
 void serve_split() {}
@@ -41,7 +41,7 @@ namespace {
 // What process 0 asks of the others (and does itself at the same time).
 enum class Request : int { create, restore, run, refresh_history, base_force, take_base_force_sum, base_force_sum,
                            set_base_force_sum, body_force, body_torque, wall_force, contacts, history, split_state,
-                           destroy, finish };
+                           report, destroy, finish };
 struct Message {
   Request request = Request::finish;
   long long steps = 0;  // to run; the body or wall asked about
@@ -203,12 +203,19 @@ struct Part {
   }
 };
 
+// One process's counts for a SplitReport.
+struct PartCounts {
+  ExchangeCounts counts;
+  double own = 0, ghosts = 0;
+};
+
 // What a request brings back to process 0 (or takes from it: the parts to restore).
 struct Answer {
   Vec3 sum{};
   std::vector<ContactSample>* contacts = nullptr;
   std::vector<contact::HistoryEntry>* history = nullptr;
   std::vector<std::vector<char>>* parts = nullptr;  // each process's Part::state()
+  std::vector<PartCounts> counts;                     // each process's, at a report
 };
 
 // What every process does for a request; on process 0 `whole` is the scenario's system,
@@ -289,6 +296,12 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer)
       *answer.contacts = std::move(all);
       return;
     }
+    case Request::report: {
+      PartCounts mine{part->domain.counts(), 0, static_cast<double>(part->domain.ghost_count())};
+      mine.own = static_cast<double>(part->local.particles.size()) - mine.ghosts;
+      answer.counts = gathered(MPI_COMM_WORLD, std::vector<PartCounts>{mine}, bytes_of<PartCounts>(), 0);
+      return;
+    }
     case Request::destroy: part.reset(); return;
     case Request::finish: return;
   }
@@ -296,13 +309,15 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer)
 
 class SplitEngine final : public Stepper {
  public:
-  SplitEngine(System& whole, double skin, int threads) : whole_(whole), threads_(threads) {
+  SplitEngine(System& whole, double skin, int threads, std::function<void(const SplitReport&)> report)
+      : whole_(whole), threads_(threads), report_(std::move(report)) {
     Message m{Request::create, 0, {}, skin, threads_};
     ask(m);
   }
   ~SplitEngine() override {
     Message m{Request::destroy};
     ask(m);
+    if (report_) report_(summary_);
   }
   SplitEngine(const SplitEngine&) = delete;
   SplitEngine& operator=(const SplitEngine&) = delete;
@@ -312,7 +327,9 @@ class SplitEngine final : public Stepper {
   void run(long long steps) override {
     if (steps <= 0) return;
     Message m{Request::run, steps};
+    const double start = MPI_Wtime();
     ask(m);
+    summary_.run_seconds += MPI_Wtime() - start;
   }
   // The scenario changed the whole state: the contacts' states gathered, and all split anew
   // (the base force's sum carried over).
@@ -382,9 +399,34 @@ class SplitEngine final : public Stepper {
 
  private:
   void ask(Message& m, Answer& a) {
+    const bool ends_a_split = m.request == Request::create || m.request == Request::restore || m.request == Request::destroy;
+    if (ends_a_split && part_) take_counts();
     if (m.request == Request::create) part_skin_ = m.skin;
     broadcast(m);
     serve(m, part_, whole_, a);
+    if (m.request == Request::create || m.request == Request::restore) ++summary_.splits;
+  }
+  // The current split's counts into the summary.
+  void take_counts() {
+    Message m{Request::report};
+    Answer a;
+    broadcast(m);
+    serve(m, part_, whole_, a);
+    double own = 0, ghosts = 0, exchange = 0;
+    for (const PartCounts& c : a.counts) {
+      own += c.own;
+      ghosts += c.ghosts;
+      exchange = std::max(exchange, c.counts.test_seconds + c.counts.update_seconds + c.counts.migration_seconds);
+    }
+    const ExchangeCounts& mine = a.counts.front().counts;  // the split's decisions are every process's
+    summary_.processes = static_cast<int>(a.counts.size());
+    summary_.bricks = part_->domain.bricks().count;
+    summary_.steps += mine.steps;
+    summary_.migrations += mine.migrations;
+    summary_.rebalances += mine.rebalances;
+    summary_.ghosts = own > 0 ? ghosts / own : 0;
+    summary_.imbalance = part_->domain.imbalance();
+    summary_.exchange_seconds += exchange;
   }
   void ask(Message& m) {
     Answer a;
@@ -401,6 +443,8 @@ class SplitEngine final : public Stepper {
   int threads_;
   std::optional<Part> part_;
   double part_skin_ = 0;
+  std::function<void(const SplitReport&)> report_;
+  SplitReport summary_;
 };
 
 }  // namespace
@@ -416,10 +460,10 @@ SplitWorld split_world() {
   return world;
 }
 
-EngineMaker split_engines(int threads) {
+EngineMaker split_engines(int threads, std::function<void(const SplitReport&)> report) {
   if (threads <= 0) threads = std::max(1, omp_get_num_procs() / std::max(1, split_world().local_size));
-  return [threads](System& whole, double skin) -> std::unique_ptr<Stepper> {
-    return std::make_unique<SplitEngine>(whole, skin, threads);
+  return [threads, report](System& whole, double skin) -> std::unique_ptr<Stepper> {
+    return std::make_unique<SplitEngine>(whole, skin, threads, report);
   };
 }
 
