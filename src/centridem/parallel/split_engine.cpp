@@ -230,6 +230,9 @@ void serve(Message& m, std::optional<Part>& part, System& whole, Answer& answer)
       broadcast_system(whole);
       part.emplace(whole, m.skin);
       whole.contact_history.clear();  // the engines hold them now
+      // Only process 0's scenario reads the whole system's particles; elsewhere the copy
+      // would double each process's memory (the rest of it, box to bodies, is kept).
+      if (rank != 0) whole.particles = Particles{};
       return;
     case Request::restore: {
       part.reset();
