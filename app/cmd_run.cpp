@@ -297,8 +297,11 @@ int cmd_run(fs::path case_file, const std::vector<std::string>& sets, fs::path o
     // What `centridem info` estimates, so that a case that would run for a year says so
     // before it starts rather than sitting silently in its compaction.
     const study::WallTimeEstimate w = study::estimate_wall_time(c);
-    fmt::print("estimated wall time {} to {} ({:.3g} particle-steps/s on this host; `centridem info` has the detail)\n",
-               study::duration_text(w.seconds_min), study::duration_text(w.seconds_max), w.particle_steps_per_second);
+    fmt::print("estimated wall time {} to {} ({:.3g} particle-steps/s on this host; `centridem info` has the detail){}\n",
+               study::duration_text(w.seconds_min), study::duration_text(w.seconds_max), w.particle_steps_per_second,
+               world.size > 1 ? fmt::format("\n  (for one process: over {} it is shorter, by less than {}x; "
+                                            "docs/performance.md has what a split gains)", world.size, world.size)
+                              : "");
     std::fflush(stdout);
     if (w.seconds_min > 86400)
       fmt::print(stderr, "warning: this run will take more than a day ({} at the least). If that is not meant, "
