@@ -94,18 +94,22 @@ if(CENTRIDEM_BUILD_TESTS)
   # partner waits for a core would slow the 2-thread tests many times over.
   gtest_discover_tests(centridem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
   # The domain split under mpirun at 1, 2 and 4 processes (oversubscribed on small hosts),
-  # one engine thread each.
+  # one engine thread each. Under the sanitizers without leak detection: Open MPI's own
+  # allocations outlive MPI_Finalize, many in components it has unloaded by then, which no
+  # suppression can name.
   if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
     file(GLOB CENTRIDEM_MPI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/mpi/*.cpp)
     add_executable(centridem_mpi_tests ${CENTRIDEM_MPI_TESTS})
     target_link_libraries(centridem_mpi_tests PRIVATE centridem_lib GTest::gtest)
+    set(CENTRIDEM_MPI_TEST_ENV "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+    if(CENTRIDEM_SANITIZE)
+      list(APPEND CENTRIDEM_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+    endif()
     foreach(processes 1 2 4)
       add_test(NAME domain_split_P${processes}
                COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${processes} --oversubscribe ${MPIEXEC_PREFLAGS}
                        $<TARGET_FILE:centridem_mpi_tests> ${MPIEXEC_POSTFLAGS})
-      set_tests_properties(domain_split_P${processes} PROPERTIES
-        ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1"
-        TIMEOUT 600)
+      set_tests_properties(domain_split_P${processes} PROPERTIES ENVIRONMENT "${CENTRIDEM_MPI_TEST_ENV}" TIMEOUT 600)
     endforeach()
   endif()
 endif()

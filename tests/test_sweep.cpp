@@ -930,9 +930,11 @@ TEST(SweepMpi, SameResultsAsTheLocalPool) {
   const std::string args = " sweep " + (dir / "sweep.toml").string() + " --threads 1 --no-plots --out ";
   ASSERT_EQ(run_command(std::string(CENTRIDEM_EXE) + args + (dir / "local").string() + " --jobs 1", dir / "local.log"), 0)
       << read_text(dir / "local.log");
-  // Oversubscription allowed for machines with a single core.
+  // Oversubscription allowed for machines with a single core. In a sanitized build the
+  // ranks check no leaks: Open MPI's allocations outlive MPI_Finalize, many in components it
+  // has unloaded by then, which no suppression can name (the domain split's tests likewise).
   const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-                             "mpirun -np 2 ";
+                             "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 mpirun -np 2 ";
   ASSERT_EQ(run_command(mpirun + CENTRIDEM_EXE + args + (dir / "mpi").string() + " --rank0-jobs 0", dir / "mpi.log"), 0)
       << read_text(dir / "mpi.log");
   const std::string log = read_text(dir / "mpi.log");
