@@ -14,6 +14,7 @@
 #include <iterator>
 #include <map>
 #include <optional>
+#include <unordered_map>
 
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
@@ -102,11 +103,11 @@ struct FinishSplit {
 void expect_same_flow(const System& reference, const Particles& whole, double tolerance) {
   const Particles& r = reference.particles;
   ASSERT_EQ(whole.size(), r.size());
-  std::vector<std::size_t> at(r.size());
+  std::unordered_map<std::uint32_t, std::size_t> at;
   for (std::size_t i = 0; i < r.size(); ++i) at[r.id[i]] = i;
   double worst = 0.0, worst_v = 0.0;
   for (std::size_t k = 0; k < whole.size(); ++k) {
-    ASSERT_LT(whole.id[k], r.size());
+    ASSERT_TRUE(at.count(whole.id[k])) << "particle " << whole.id[k];
     const std::size_t i = at[whole.id[k]];
     ASSERT_EQ(whole.fixed[k], r.fixed[i]);
     worst = std::max(worst, norm(reference.box.minimum_image(whole.position(k) - r.position(i))));
@@ -360,6 +361,50 @@ TEST(Domain, AColumnBehindItsGateFeelsTheForcesOfTheEngineAlone) {
     ASSERT_EQ(history[k].key, reference[k].key);
     EXPECT_LT(norm(history[k].state.spring - reference[k].state.spring), 1e-6 * c.material.diameter);
   }
+}
+
+// What an apparatus does between its steps: particles taken out (an outlet) and poured in,
+// then a refresh. The split, made anew from the changed whole with the states gathered,
+// goes on as the engine alone does.
+TEST(Domain, ParticlesTakenOutAndPouredInKeepTheFlowOfTheEngineAlone) {
+  const io::Case c = io::parse_case(
+      "", "test_domain",
+      {"run.experiment=column-collapse", "field.scenario=Ng", "field.N=1000", "material.stiffness=100",
+       "contact.model=linear-spring", "collapse.column_length_d=10", "collapse.aspect_ratio=2",
+       "collapse.width_d=4", "collapse.floor=rough", "collapse.gate=removed"});
+  const System start = scenario::build_collapse(c);
+  const double d = c.material.diameter, skin = c.run.skin_d * d;
+  if (this_process() != 0) {
+    parallel::serve_split();
+    return;
+  }
+  FinishSplit finish;
+  // Every seventh free particle out; ten in, in a row above the empty runout beyond the gate.
+  const scenario::CollapseLayout l = scenario::collapse_layout(c);
+  auto exchange = [&](System& s) {
+    std::vector<std::uint8_t> out(s.particles.size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = !s.particles.fixed[i] && s.particles.id[i] % 7 == 0;
+    s.particles.erase(out);
+    for (int k = 0; k < 10; ++k)
+      s.particles.add({l.column_length + (1.0 + 1.1 * k) * d, l.floor_top + 3 * d, 2 * d}, 0.5 * d, c.material.density,
+                      false);
+  };
+  System alone_system = start;
+  Engine alone(alone_system, skin);
+  alone.reorder();
+  System whole = start;
+  const auto split = parallel::split_engines()(whole, skin);
+  for (auto [s, e] : {std::pair<System*, Stepper*>{&alone_system, &alone}, {&whole, split.get()}}) {
+    e->run(1500);
+    exchange(*s);
+    e->refresh();
+    e->run(1500);
+  }
+  expect_same_flow(alone_system, whole.particles, 1e-6 * d);
+  EXPECT_EQ(whole.particles.id_top, alone_system.particles.id_top);
+  EXPECT_LT(norm(split->body_force(0) - alone.body_force(0)), 1e-6 * norm(alone.body_force(0)));
+  EXPECT_EQ(split->contact_count(), alone.contact_count());
+  EXPECT_EQ(split->history().size(), alone.history().size());
 }
 
 std::string bytes_in(const std::filesystem::path& f) {
