@@ -6,7 +6,8 @@
 // the whole state is gathered on process 0 (positions, velocities, spins, forces, clock), so
 // that its measurements, outputs and checkpoints are the one-process run's. A refresh (the
 // scenario changed the state) sends the whole state out again and splits it anew, with the
-// contacts' states gathered first. A checkpoint also keeps each process's part
+// contacts' states gathered first. Every process holds the bodies and walls; their forces
+// are summed over the processes. A checkpoint also keeps each process's part
 // (Stepper::split_state), so that a resume at the same process count goes on on the same
 // bits. Built without MPI, there is one process and no split.
 #include <array>
