@@ -9,10 +9,11 @@
 // settles it alike behind its gate, as `centridem run` would (untimed); from the release (the
 // gate removed at once, the contacts' states starting afresh) STEPS steps are run in CHUNKS
 // chunks, balanced and then held. Process 0 prints a line per chunk:
-//   balance on|off t T planes A:X1,X2.. particles N0,N1,.. work_imbalance W busy_imbalance B
-//   ns_per_particle_step V migrations M rebalances R
+//   balance on|off t T planes A:X1,X2.. particles N0,N1,.. work W0,W1,.. busy B0,B1,..
+//   work_imbalance W busy_imbalance B ns_per_particle_step V migrations M rebalances R
 // T: s after the release; A: the cut axis (x, y or z) and its planes (d, from the box's low
-// corner); N: each process's own particles; W: the most loaded process's work
+// corner); N, W, B: each process's own particles, work (as a share of the whole's) and busy
+// time (s); W, B after them: the most loaded process's work
 // (Engine::work_estimate over its own particles) over the mean; B: the same for the time each
 // process computed (the chunk's wall time less its time in the split's calls, which holds
 // its waits for the others); V: the chunk's wall time per particle-step (flowing particles).
@@ -116,10 +117,15 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
       for (double& x : inner) x = (x - component(b.box.lo, a)) / d;
       planes += std::string(planes.empty() ? "" : ";") + "xyz"[a] + ":" + joined(inner, "%.2f");
     }
-    std::printf("balance %s t %.5f planes %s particles %s work_imbalance %.3f busy_imbalance %.3f "
+    double all_work = 0;
+    for (double x : works) all_work += x;
+    std::vector<double> shares = works;
+    for (double& x : shares) x /= all_work > 0 ? all_work : 1.0;
+    std::printf("balance %s t %.5f planes %s particles %s work %s busy %s work_imbalance %.3f busy_imbalance %.3f "
                 "ns_per_particle_step %.1f migrations %lld rebalances %lld\n",
                 balance ? "on" : "off", s.time - start.time, planes.empty() ? "none" : planes.c_str(),
-                joined(owns, "%.0f").c_str(), largest_over_mean(works), largest_over_mean(busy),
+                joined(owns, "%.0f").c_str(), joined(shares, "%.3f").c_str(), joined(busy, "%.3f").c_str(),
+                largest_over_mean(works), largest_over_mean(busy),
                 1e9 * wall / (static_cast<double>(chunk) * flowing), after.migrations, after.rebalances);
     std::fflush(stdout);
   }
