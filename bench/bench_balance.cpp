@@ -11,12 +11,16 @@
 // chunks, balanced and then held. Process 0 prints a line per chunk:
 //   balance on|off t T planes A:X1,X2.. particles N0,N1,.. work W0,W1,.. busy B0,B1,..
 //   work_imbalance W busy_imbalance B ns_per_particle_step V migrations M rebalances R
+//   fixed F0,F1,.. ghosts G0,G1,.. entries E0,E1,.. contacts C0,C1,.. steps S
 // T: s after the release; A: the cut axis (x, y or z) and its planes (d, from the box's low
 // corner); N, W, B: each process's own particles, work (as a share of the whole's) and busy
 // time (s); W, B after them: the most loaded process's work
 // (Engine::work_estimate over its own particles) over the mean; B: the same for the time each
 // process computed (the chunk's wall time less its time in the split's calls, which holds
-// its waits for the others); V: the chunk's wall time per particle-step (flowing particles).
+// its waits for the others); V: the chunk's wall time per particle-step (flowing particles);
+// F, G, E, C: each process's fixed particles among its own, its ghosts, its shortlist entries
+// and its contacts at the chunk's end; S: the chunk's steps. bench/fit_work.py fits a cost
+// per particle, entry and contact to B from them.
 // Then one line per mode: balance on|off seconds S ns_per_particle_step V.
 #include <mpi.h>
 
@@ -99,15 +103,20 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
     const parallel::ExchangeCounts& after = domain.counts();
     const double in_split = after.test_seconds - before.test_seconds + after.update_seconds - before.update_seconds +
                             after.migration_seconds - before.migration_seconds;
-    double work = 0, own = 0;
+    double work = 0, own = 0, fixed = 0, ghosts = 0;
     const std::vector<double> w = engine.work_estimate();
     for (std::size_t i = 0; i < s.particles.size(); ++i)
-      if (!particle_flags::is_ghost(s.particles.fixed[i])) {
+      if (particle_flags::is_ghost(s.particles.fixed[i])) {
+        ghosts += 1;
+      } else {
         work += w[i];
         own += 1;
+        fixed += s.particles.fixed[i] != 0;
       }
     const std::vector<double> works = all_of(work), owns = all_of(own), busy = all_of(seconds - in_split),
-                              walls = all_of(seconds);
+                              walls = all_of(seconds), fixeds = all_of(fixed), ghostss = all_of(ghosts),
+                              entries = all_of(static_cast<double>(engine.shortlist_entries())),
+                              contacts = all_of(static_cast<double>(engine.contact_count()));
     const double wall = *std::max_element(walls.begin(), walls.end());
     if (rank != 0) continue;
     const parallel::Bricks& b = domain.bricks();
@@ -122,11 +131,13 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
     std::vector<double> shares = works;
     for (double& x : shares) x /= all_work > 0 ? all_work : 1.0;
     std::printf("balance %s t %.5f planes %s particles %s work %s busy %s work_imbalance %.3f busy_imbalance %.3f "
-                "ns_per_particle_step %.1f migrations %lld rebalances %lld\n",
+                "ns_per_particle_step %.1f migrations %lld rebalances %lld fixed %s ghosts %s entries %s contacts %s steps %lld\n",
                 balance ? "on" : "off", s.time - start.time, planes.empty() ? "none" : planes.c_str(),
                 joined(owns, "%.0f").c_str(), joined(shares, "%.3f").c_str(), joined(busy, "%.3f").c_str(),
                 largest_over_mean(works), largest_over_mean(busy),
-                1e9 * wall / (static_cast<double>(chunk) * flowing), after.migrations, after.rebalances);
+                1e9 * wall / (static_cast<double>(chunk) * flowing), after.migrations, after.rebalances,
+                joined(fixeds, "%.0f").c_str(), joined(ghostss, "%.0f").c_str(), joined(entries, "%.0f").c_str(),
+                joined(contacts, "%.0f").c_str(), chunk);
     std::fflush(stdout);
   }
   engine.set_halo(nullptr);
