@@ -1,11 +1,15 @@
 // The domain split's geometry (parallel/bricks.hpp): which brick holds a point, whose halos
-// reach it, the grid of least cut area, and planes at the work's quantiles.
+// reach it, the grid of least cut area, and planes at the work's quantiles; and the work the
+// planes balance (Engine::work_estimate).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
+#include "centridem/engine/engine.hpp"
+#include "centridem/engine/halo.hpp"
 #include "centridem/parallel/bricks.hpp"
+#include "helpers.hpp"
 
 namespace centridem::parallel {
 namespace {
@@ -83,6 +87,39 @@ TEST(Bricks, PlanesSplitTheWorkEvenly) {
   place_planes(x, 0, late, 0.0, 20.0, 1.0);
   EXPECT_EQ(x.bounds[0][0], 0.0);
   for (int k = 0; k < 4; ++k) EXPECT_GE(x.bounds[0][k + 1] - x.bounds[0][k], 1.0 - 1e-12);
+}
+
+// Along x: a and b in contact (1% overlap), c 0.05 d beyond b (inside the shortlist's margin
+// of 0.1 d, out of contact), a base particle e far off; then c a ghost, as a split has it.
+// Each moving particle counts one; an entry and a contact each count half to either of their
+// particles, or all to the one that is not a ghost, whose owner computes the pair too.
+TEST(WorkEstimate, ParticlesEntriesAndContactsAtTheirCosts) {
+  for (const contact::Model model : {contact::Model::linear, contact::Model::linear_spring}) {
+    for (const bool c_is_ghost : {false, true}) {
+      System s = testing::open_system();
+      s.law.model = model;
+      const double d = testing::diameter, r = 0.5 * d;
+      s.particles.add({0, 0, 0}, r, testing::density, false);
+      s.particles.add({0.99 * d, 0, 0}, r, testing::density, false);
+      const std::size_t c = s.particles.add({2.04 * d, 0, 0}, r, testing::density, false);
+      s.particles.add({0, 10 * d, 0}, r, testing::density, true);
+      if (c_is_ghost) s.particles.fixed[c] = particle_flags::ghost;
+      Engine engine(s, 0.4 * d);
+      const Engine::WorkCosts cost = Engine::work_costs(s.law);
+      const std::vector<double> work = engine.work_estimate();
+      SCOPED_TRACE(::testing::Message() << "law " << static_cast<int>(model) << ", c a ghost: " << c_is_ghost);
+      ASSERT_EQ(work.size(), 4u);
+      EXPECT_DOUBLE_EQ(work[0], 1 + 0.5 * (cost.entry + cost.contact));
+      EXPECT_DOUBLE_EQ(work[1], 1 + 0.5 * (cost.entry + cost.contact) + (c_is_ghost ? 1.0 : 0.5) * cost.entry);
+      EXPECT_DOUBLE_EQ(work[2], c_is_ghost ? 0.0 : 1 + 0.5 * cost.entry);
+      EXPECT_DOUBLE_EQ(work[3], 0.0);
+    }
+  }
+  // The contacts of the general kernel (laws with states) cost more than the linear law's.
+  contact::Law linear, spring;
+  spring.model = contact::Model::linear_spring;
+  EXPECT_GT(Engine::work_costs(spring).contact, Engine::work_costs(linear).contact);
+  EXPECT_GT(Engine::work_costs(linear).contact, Engine::work_costs(linear).entry);
 }
 
 }  // namespace

@@ -243,16 +243,27 @@ void Engine::permute_particles(const std::vector<std::uint32_t>& order) {
   if (halo_) halo_->permuted(order);
 }
 
+Engine::WorkCosts Engine::work_costs(const contact::Law& law) {
+  return law.is_plain_linear() ? WorkCosts{0.3, 1.5} : WorkCosts{0.3, 4.0};
+}
+
 std::vector<double> Engine::work_estimate() const {
   const Particles& p = sys_.particles;
   std::vector<double> work(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) work[i] = p.fixed[i] ? 0.0 : 1.0;
   if (shortlist_x_.size() != p.size()) return work;
+  const WorkCosts costs = work_costs(sys_.law);
   for (int t = 0; t < shortlist_team_; ++t) {
     const ThreadForces& b = buffers_[t];
     for (std::size_t k = 0; k < b.entries; ++k) {
-      work[b.owners[k]] += 1.0;
-      work[b.partners[k]] += 1.0;
+      const std::uint32_t i = b.owners[k], j = b.partners[k];
+      const double reach = p.radius[i] + p.radius[j];
+      const bool touching = norm2(sys_.box.minimum_image(p.position(j) - p.position(i))) < reach * reach;
+      const double cost = costs.entry + (touching ? costs.contact : 0.0);
+      // A pair across a cut is computed on both sides: each owns all of its cost.
+      const bool ghost_i = particle_flags::is_ghost(p.fixed[i]), ghost_j = particle_flags::is_ghost(p.fixed[j]);
+      work[i] += ghost_j ? cost : ghost_i ? 0.0 : 0.5 * cost;
+      work[j] += ghost_i ? cost : ghost_j ? 0.0 : 0.5 * cost;
     }
   }
   return work;

@@ -81,9 +81,19 @@ class Engine final : public Stepper {
   // The heap (bytes) the contact history holds now: the shortlists' keys and state columns,
   // the wall contacts' lists, the states carried between shortlists.
   std::size_t history_bytes() const;
-  // Per particle, its share of a step's cost as a split balances it: one for its integration
-  // if it moves, and one per shortlist entry it is in (the pair forces a step computes).
+  // Per particle, its share of a step's cost as a split balances it, in units of a moving
+  // particle's integration (one if it moves): half of each shortlist entry it is in and half
+  // of each contact, at the costs of work_costs, or all of them with a ghost (whose owner
+  // computes the pair too).
   std::vector<double> work_estimate() const;
+  // What a shortlist entry (its separation) and a contact (its law and force sums) cost a step
+  // beside a moving particle's integration: fitted to the busy times of two processes over a
+  // collapse (bench/fit_work.py, docs/results/performance/work-estimate-2026-12-25.txt). A law
+  // with contact states runs the general kernel, whose contacts cost more.
+  struct WorkCosts {
+    double entry, contact;
+  };
+  static WorkCosts work_costs(const contact::Law&);
 
  private:
   // A step, a thread's share; the parts of a force computation; the team's size (threads).
