@@ -98,6 +98,23 @@ struct FinishSplit {
   ~FinishSplit() { parallel::finish_split(); }
 };
 
+// On every process but 0: serves process 0's split until it finishes, and says so (the test
+// then ends there); process 0 goes on to drive the split.
+bool serves_the_split() {
+  if (this_process() == 0) return false;
+  parallel::serve_split();
+  return true;
+}
+
+// A column of 1000 g behind its gate on a rough floor, with the spring law: the finite
+// experiment the split's bodies, walls and refreshes are tested on.
+io::Case gated_column() {
+  return io::parse_case("", "test_domain",
+                        {"run.experiment=column-collapse", "field.scenario=Ng", "field.N=1000", "material.stiffness=100",
+                         "contact.model=linear-spring", "collapse.column_length_d=10", "collapse.aspect_ratio=2",
+                         "collapse.width_d=4", "collapse.floor=rough", "collapse.gate=removed"});
+}
+
 // The same particles (by id) within `tolerance` (m) of each other, velocities within
 // `tolerance` per step of the time step.
 void expect_same_flow(const System& reference, const Particles& whole, double tolerance) {
@@ -209,10 +226,7 @@ TEST(Domain, OneProcessIsTheEngineAlone) {
 // the base force, the contacts each once, the states, a refresh after the state was changed.
 TEST(Domain, ASplitEngineLooksLikeTheEngineAlone) {
   const Flow& f = flow("centrifugal+coriolis");
-  if (this_process() != 0) {
-    parallel::serve_split();
-    return;
-  }
+  if (serves_the_split()) return;
   FinishSplit finish;
   System alone_system = f.start;
   Engine alone(alone_system, f.skin);
@@ -277,10 +291,7 @@ std::vector<char> bits_of(const Particles& p) {
 // without that state (another process count) it splits anew.
 TEST(Domain, ASplitResumedFromItsStateGoesOnOnTheSameBits) {
   const Flow& f = flow("centrifugal+coriolis");
-  if (this_process() != 0) {
-    parallel::serve_split();
-    return;
-  }
+  if (serves_the_split()) return;
   FinishSplit finish;
   const auto make = parallel::split_engines();
   System whole = f.start;
@@ -322,18 +333,11 @@ TEST(Domain, ASplitResumedFromItsStateGoesOnOnTheSameBits) {
 // and against its gate (a body) and walls, split, as the engine alone has them: the forces
 // on the gate and on every wall, each contact counted once.
 TEST(Domain, AColumnBehindItsGateFeelsTheForcesOfTheEngineAlone) {
-  const io::Case c = io::parse_case(
-      "", "test_domain",
-      {"run.experiment=column-collapse", "field.scenario=Ng", "field.N=1000", "material.stiffness=100",
-       "contact.model=linear-spring", "collapse.column_length_d=10", "collapse.aspect_ratio=2",
-       "collapse.width_d=4", "collapse.floor=rough", "collapse.gate=removed"});
+  const io::Case c = gated_column();
   const System start = scenario::build_collapse(c);
   const double skin = c.run.skin_d * c.material.diameter;
   constexpr long long steps = 3000;
-  if (this_process() != 0) {
-    parallel::serve_split();
-    return;
-  }
+  if (serves_the_split()) return;
   FinishSplit finish;
   System alone_system = start;
   Engine alone(alone_system, skin);
@@ -367,17 +371,10 @@ TEST(Domain, AColumnBehindItsGateFeelsTheForcesOfTheEngineAlone) {
 // then a refresh. The split, made anew from the changed whole with the states gathered,
 // goes on as the engine alone does.
 TEST(Domain, ParticlesTakenOutAndPouredInKeepTheFlowOfTheEngineAlone) {
-  const io::Case c = io::parse_case(
-      "", "test_domain",
-      {"run.experiment=column-collapse", "field.scenario=Ng", "field.N=1000", "material.stiffness=100",
-       "contact.model=linear-spring", "collapse.column_length_d=10", "collapse.aspect_ratio=2",
-       "collapse.width_d=4", "collapse.floor=rough", "collapse.gate=removed"});
+  const io::Case c = gated_column();
   const System start = scenario::build_collapse(c);
   const double d = c.material.diameter, skin = c.run.skin_d * d;
-  if (this_process() != 0) {
-    parallel::serve_split();
-    return;
-  }
+  if (serves_the_split()) return;
   FinishSplit finish;
   // Every seventh free particle out; ten in, in a row above the empty runout beyond the gate.
   const scenario::CollapseLayout l = scenario::collapse_layout(c);
@@ -416,10 +413,7 @@ std::string bytes_in(const std::filesystem::path& f) {
 // the same process count, ends on the uninterrupted run's bits (final state and results).
 TEST(Domain, AChuteRunStoppedAndResumedEndsOnTheSameBits) {
   const Flow& f = flow("Ng");
-  if (this_process() != 0) {
-    parallel::serve_split();
-    return;
-  }
+  if (serves_the_split()) return;
   FinishSplit finish;
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("centridem-test-split-resume-" + std::to_string(getpid()));
