@@ -87,9 +87,10 @@ class Engine final : public Stepper {
   // computes the pair too).
   std::vector<double> work_estimate() const;
   // What a shortlist entry (its separation) and a contact (its law and force sums) cost a step
-  // beside a moving particle's integration: fitted to the busy times of two processes over a
-  // collapse (bench/fit_work.py, docs/results/performance/work-estimate-2026-12-25.txt). A law
-  // with contact states runs the general kernel, whose contacts cost more.
+  // beside a moving particle's integration (docs/performance.md, "What the estimate weighs"):
+  // for `linear`, from the passes' shares of a one-process profile of the chute; for a law
+  // with contact states, which runs the general kernel, fitted to two processes' busy times
+  // over a collapse (bench/fit_work.py, docs/results/performance/work-estimate-collapse-*).
   struct WorkCosts {
     double entry, contact;
   };
