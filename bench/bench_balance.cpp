@@ -114,7 +114,7 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
         fixed += s.particles.fixed[i] != 0;
       }
     const std::vector<double> works = all_of(work), owns = all_of(own), busy = all_of(seconds - in_split),
-                              walls = all_of(seconds), fixeds = all_of(fixed), ghostss = all_of(ghosts),
+                              walls = all_of(seconds), fixed_counts = all_of(fixed), ghost_counts = all_of(ghosts),
                               entries = all_of(static_cast<double>(engine.shortlist_entries())),
                               contacts = all_of(static_cast<double>(engine.contact_count()));
     const double wall = *std::max_element(walls.begin(), walls.end());
@@ -136,7 +136,7 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
                 joined(owns, "%.0f").c_str(), joined(shares, "%.3f").c_str(), joined(busy, "%.3f").c_str(),
                 largest_over_mean(works), largest_over_mean(busy),
                 1e9 * wall / (static_cast<double>(chunk) * flowing), after.migrations, after.rebalances,
-                joined(fixeds, "%.0f").c_str(), joined(ghostss, "%.0f").c_str(), joined(entries, "%.0f").c_str(),
+                joined(fixed_counts, "%.0f").c_str(), joined(ghost_counts, "%.0f").c_str(), joined(entries, "%.0f").c_str(),
                 joined(contacts, "%.0f").c_str(), chunk);
     std::fflush(stdout);
   }

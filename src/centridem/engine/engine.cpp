@@ -260,10 +260,11 @@ std::vector<double> Engine::work_estimate() const {
       const double reach = p.radius[i] + p.radius[j];
       const bool touching = norm2(sys_.box.minimum_image(p.position(j) - p.position(i))) < reach * reach;
       const double cost = costs.entry + (touching ? costs.contact : 0.0);
-      // A pair across a cut is computed on both sides: each owns all of its cost.
+      // A pair across a cut is computed on both sides: its own particle takes all of its cost
+      // here, the ghost none.
       const bool ghost_i = particle_flags::is_ghost(p.fixed[i]), ghost_j = particle_flags::is_ghost(p.fixed[j]);
-      work[i] += ghost_j ? cost : ghost_i ? 0.0 : 0.5 * cost;
-      work[j] += ghost_i ? cost : ghost_j ? 0.0 : 0.5 * cost;
+      work[i] += (ghost_i ? 0.0 : ghost_j ? 1.0 : 0.5) * cost;
+      work[j] += (ghost_j ? 0.0 : ghost_i ? 1.0 : 0.5) * cost;
     }
   }
   return work;
