@@ -8,7 +8,9 @@
 // times along x and B times along z (its flow is periodic there, so the tiled one is the same
 // flow over a wider chute: TILE=11x11 makes 993,000 particles of the 8,206), without its
 // contact states; the field is then the uniform one whatever the case says (a rotating
-// field's geometry depends on the box). Process 0 prints one line per
+// field's geometry depends on the box). HALO_SKIN_D=S makes the halo S d wider than the
+// contact reach (DomainOptions::halo_skin; default: the engine's skin, run.skin_d): more
+// ghosts, fewer migrations. Process 0 prints one line per
 // repeat (wall time of Engine::run between two barriers):
 //   processes P bricks AxBxC ns_per_particle_step V ghosts G migrations M rebalances R
 //   imbalance I ghost_bytes_per_step B ghost_messages_per_step N migration_bytes_per_step Q
@@ -16,7 +18,10 @@
 // G: ghosts over all processes per flowing particle; B, N, Q: per process and step, the
 // largest process's; H: the heap of all processes' Systems and Engines after the run per
 // particle (base included), from glibc's counts as bench_from_state's; L, S: the list builds
-// and shortlists of the engines (the most of any process).
+// and shortlists of the engines (the most of any process). Each process then prints to stderr
+// its particles, ghosts, shortlist entries, contacts and estimated work (Engine::work_estimate
+// over its own) at the end, and its busy time (its wall time less its time in the split's
+// calls) beside those calls' times.
 #include <malloc.h>
 #include <mpi.h>
 
@@ -99,7 +104,9 @@ int main(int argc, char** argv) {
     const double skin = c.run.skin_d * c.material.diameter;
     for (int r = 0; r < repeats; ++r) {
       const std::size_t heap_before = heap_bytes();
-      parallel::Domain domain(MPI_COMM_WORLD, start, skin);
+      parallel::DomainOptions o;
+      if (const char* h = std::getenv("HALO_SKIN_D")) o.halo_skin = std::atof(h) * c.material.diameter;
+      parallel::Domain domain(MPI_COMM_WORLD, start, skin, o);
       System s = domain.local_system(start);
       Engine engine(s, skin);
       engine.set_halo(&domain);
@@ -130,9 +137,17 @@ int main(int argc, char** argv) {
                     shortlists);
       std::fflush(stdout);
       MPI_Barrier(MPI_COMM_WORLD);
-      std::fprintf(stderr, "  process %d: %zu particles (%zu ghosts) test %.3f s update %.3f s migrations %.3f s of %.3f s\n", rank,
-                   s.particles.size(), domain.ghost_count(), after.test_seconds - before.test_seconds,
-                   after.update_seconds - before.update_seconds, after.migration_seconds - before.migration_seconds, seconds);
+      const double test = after.test_seconds - before.test_seconds, update = after.update_seconds - before.update_seconds,
+                   migration = after.migration_seconds - before.migration_seconds;
+      double work = 0;
+      const std::vector<double> w = engine.work_estimate();
+      for (std::size_t i = 0; i < s.particles.size(); ++i)
+        if (!particle_flags::is_ghost(s.particles.fixed[i])) work += w[i];
+      std::fprintf(stderr,
+                   "  process %d: %zu particles (%zu ghosts) entries %zu contacts %zu work %.0f busy %.3f s test %.3f s "
+                   "update %.3f s migrations %.3f s of %.3f s\n",
+                   rank, s.particles.size(), domain.ghost_count(), engine.shortlist_entries(), engine.contact_count(), work,
+                   seconds - test - update - migration, test, update, migration, seconds);
       engine.set_halo(nullptr);
     }
   } catch (const std::exception& e) {

@@ -271,11 +271,8 @@ std::vector<double> Engine::work_estimate() const {
 }
 
 void Engine::exchange_with_halo() {
-  migrated_ = halo_->migration_due(sys_.particles);
-  if (!migrated_) {
-    halo_->update_ghosts(sys_.particles);
-    return;
-  }
+  migrated_ = halo_->exchange(sys_.particles);
+  if (!migrated_) return;
   std::vector<contact::HistoryEntry> states = history();
   halo_->migrate(sys_.particles, states, work_estimate());
   sys_.contact_history = std::move(states);

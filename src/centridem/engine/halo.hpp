@@ -27,10 +27,9 @@ class Halo {
   // Every step after the particles moved (their opening half, PHYSICS.md section 3) and
   // before anything measures them, on every process together: whether they must migrate
   // now, because a pair of particles that are not in one process's brick and halo could
-  // have come into contact otherwise.
-  virtual bool migration_due(const Particles&) = 0;
-  // The ghosts' positions, velocities and spins from their owners, in place.
-  virtual void update_ghosts(Particles&) = 0;
+  // have come into contact otherwise. If not, the ghosts' positions, velocities and spins
+  // are now their owners', in place; if so, the ghosts are left for the migration to remake.
+  virtual bool exchange(Particles&) = 0;
   // Each particle to the process whose brick holds it now, with the contacts' states it is
   // in (`history`, by key, in and out); then the ghosts anew. `work` estimates each
   // particle's share of a step's cost, for balancing (empty: none). The particles' order is

@@ -229,34 +229,7 @@ System Domain::local_system(const System& whole) {
   return local;
 }
 
-bool Domain::migration_due(const Particles& p) {
-  const double start = MPI_Wtime();
-  ++counts_.steps;
-  int due = 0;
-  const Vec3 L = bricks_.box.length();
-  for (int a : axes_) {
-    const double* v = a == 0 ? p.x.data() : a == 1 ? p.y.data() : p.z.data();
-    const double* anchor = anchor_[a].data();
-    const double* allowance = allowance_[a].data();
-    const bool periodic = bricks_.box.periodic[a];
-    const double length = component(L, a);
-    bool out = false;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      double d = v[i] - anchor[i];
-      if (periodic) d = Box::nearest_image(d, length);
-      out |= std::abs(d) >= allowance[i];
-    }
-    due |= out;
-  }
-  due |= balance_due_;
-  balance_due_ = false;
-  MPI_Allreduce(MPI_IN_PLACE, &due, 1, MPI_INT, MPI_LOR, comm_);
-  counts_.test_seconds += MPI_Wtime() - start;
-  return due != 0;
-}
-
-void Domain::update_ghosts(Particles& p) {
-  const double start = MPI_Wtime();
+void Domain::post_ghost_update(const Particles& p) {
   const std::size_t peers = peers_.size();
   requests_.clear();
   for (std::size_t k = 0; k < peers; ++k) {
@@ -280,8 +253,10 @@ void Domain::update_ghosts(Particles& p) {
       counts_.ghost_messages += 1;
     }
   }
-  MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
-  for (std::size_t k = 0; k < peers; ++k) {
+}
+
+void Domain::take_ghost_update(Particles& p) const {
+  for (std::size_t k = 0; k < peers_.size(); ++k) {
     const double* in = receive_buffer_[k].data();
     for (const std::uint32_t i : receive_index_[k]) {
       p.x[i] = in[0]; p.y[i] = in[1]; p.z[i] = in[2];
@@ -290,6 +265,52 @@ void Domain::update_ghosts(Particles& p) {
       in += update_words;
     }
   }
+}
+
+bool Domain::moved_too_far(const Particles& p) const {
+  bool due = false;
+  const Vec3 L = bricks_.box.length();
+  for (int a : axes_) {
+    const double* v = a == 0 ? p.x.data() : a == 1 ? p.y.data() : p.z.data();
+    const double* anchor = anchor_[a].data();
+    const double* allowance = allowance_[a].data();
+    const bool periodic = bricks_.box.periodic[a];
+    const double length = component(L, a);
+    bool out = false;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      double d = v[i] - anchor[i];
+      if (periodic) d = Box::nearest_image(d, length);
+      out |= std::abs(d) >= allowance[i];
+    }
+    due |= out;
+  }
+  return due;
+}
+
+// The ghosts' update is sent before the migration test's pass, which runs while it travels,
+// and the test's reduction goes with it: one wait per step for both. A migration remakes the
+// ghosts, so the update is dropped when one is due.
+bool Domain::exchange(Particles& p) {
+  const double start = MPI_Wtime();
+  ++counts_.steps;
+  post_ghost_update(p);
+  const double test_start = MPI_Wtime();
+  int due = moved_too_far(p) || balance_due_;
+  balance_due_ = false;
+  const double test_end = MPI_Wtime();
+  MPI_Iallreduce(MPI_IN_PLACE, &due, 1, MPI_INT, MPI_LOR, comm_, &requests_.emplace_back());
+  MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
+  if (!due) take_ghost_update(p);
+  counts_.test_seconds += test_end - test_start;
+  counts_.update_seconds += MPI_Wtime() - start - (test_end - test_start);
+  return due != 0;
+}
+
+void Domain::update_ghosts(Particles& p) {
+  const double start = MPI_Wtime();
+  post_ghost_update(p);
+  MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
+  take_ghost_update(p);
   counts_.update_seconds += MPI_Wtime() - start;
 }
 

@@ -39,8 +39,8 @@ struct ExchangeCounts {
   long long steps = 0, migrations = 0, rebalances = 0;
   double ghost_bytes = 0, ghost_messages = 0;          // sent by the per-step ghost updates
   double migration_bytes = 0, migration_messages = 0;  // sent by migrations (particles, states, ghosts)
-  // s of wall time in the split's calls (waiting for the others included): the migration
-  // test with its reduction, the ghosts' updates, the migrations.
+  // s of wall time in the split's calls: the migration test's pass over the particles; the
+  // ghosts' updates with the test's reduction (the waits for the others); the migrations.
   double test_seconds = 0, update_seconds = 0, migration_seconds = 0;
 };
 
@@ -79,8 +79,9 @@ class Domain final : public Halo {
   // The most loaded process's work over the mean, at the last migration (or the start).
   double imbalance() const { return imbalance_; }
 
-  bool migration_due(const Particles&) override;
-  void update_ghosts(Particles&) override;
+  bool exchange(Particles&) override;
+  // The ghosts' positions, velocities and spins from their owners, in place. Collective.
+  void update_ghosts(Particles&);
   void migrate(Particles&, std::vector<contact::HistoryEntry>& history, const std::vector<double>& work) override;
   void permuted(const std::vector<std::uint32_t>& order) override;
   bool anywhere(bool holds) override;
@@ -96,6 +97,11 @@ class Domain final : public Halo {
   // if they moved.
   bool balance(const Particles&, const std::vector<double>& work);
   void measure_imbalance(const Particles&, const std::vector<double>& work);
+  // The ghosts' update: sent and its receipt posted (into requests_), then taken in.
+  void post_ghost_update(const Particles&);
+  void take_ghost_update(Particles&) const;
+  // Whether a particle here moved along a cut axis by its allowance since its anchoring.
+  bool moved_too_far(const Particles&) const;
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
