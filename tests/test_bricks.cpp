@@ -89,6 +89,26 @@ TEST(Bricks, PlanesSplitTheWorkEvenly) {
   for (int k = 0; k < 4; ++k) EXPECT_GE(x.bounds[0][k + 1] - x.bounds[0][k], 1.0 - 1e-12);
 }
 
+// A bed in the chute's box over a fixed base of 100 particles at y = 0: 100 free particles
+// 0.1 apart from y = 0.1 to 10, then 100 more, 0.025 apart, up to 12.5. Two bricks across y,
+// the plane at the quantile of the count (two per free particle, one per fixed): of 500 in
+// all, 250 lie up to the 75th free particle, at y = 7.5; evenly spaced, the plane would halve
+// the extent, at 6.25.
+TEST(Bricks, TheFirstSplitOfAWholeSystem) {
+  Particles p;
+  for (int k = 0; k < 100; ++k) p.add({0.2 * k, 0.0, 5.0}, 0.5, 1.0, true);
+  for (int k = 1; k <= 200; ++k)
+    p.add({0.1 * (k % 200), k <= 100 ? 0.1 * k : 10.0 + 0.025 * (k - 100), 5.0}, 0.5, 1.0, false);
+  const Bricks b = first_bricks(2, p, chute_box(), 1.2, {0, 0, 0}, true);
+  EXPECT_EQ(b.count, (std::array<int, 3>{1, 2, 1}));
+  EXPECT_NEAR(b.bounds[1][1], 7.5, 0.15);  // within one of the histogram's bins, 0.12 wide
+  EXPECT_DOUBLE_EQ(first_bricks(2, p, chute_box(), 1.2, {0, 0, 0}, false).bounds[1][1], 6.25);
+  EXPECT_EQ(first_bricks(2, p, chute_box(), 1.2, {2, 1, 1}, false).count, (std::array<int, 3>{2, 1, 1}));
+  EXPECT_THROW(first_bricks(2, p, chute_box(), 1.2, {2, 2, 1}, false), std::invalid_argument);
+  // No grid of 11 bricks at least two halos (2.4) thick: x is 20 long, y 12.5, z 10.
+  EXPECT_THROW(first_bricks(11, p, chute_box(), 1.2, {0, 0, 0}, true), std::invalid_argument);
+}
+
 // Along x: a and b in contact (1% overlap), c 0.05 d beyond b (inside the shortlist's margin
 // of 0.1 d, out of contact), a base particle e far off; then c a ghost, as a split has it.
 // Each moving particle counts one; an entry and a contact each count half to either of their

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+
+#include "centridem/engine/halo.hpp"
 
 namespace centridem::parallel {
 
@@ -11,7 +14,30 @@ namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
 
+// The work along axis a of the particles that are not ghosts, in bins of equal width over [lo, hi).
+std::vector<double> work_histogram(const Particles& p, const std::vector<double>& work, const Bricks& b, int a, double lo,
+                                   double hi, std::size_t bins) {
+  std::vector<double> h(bins, 0.0);
+  const double L = component(b.box.length(), a);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (particle_flags::is_ghost(p.fixed[i])) continue;
+    double v = component(p.position(i), a);
+    if (b.box.periodic[a]) {
+      if (v < lo) v += L;
+      if (v >= hi) v -= L;
+    }
+    const double f = (v - lo) / (hi - lo) * static_cast<double>(bins);
+    const auto k = static_cast<std::size_t>(std::clamp(f, 0.0, static_cast<double>(bins - 1)));
+    h[k] += particle_work(p, work, i);
+  }
+  return h;
+}
+
 }  // namespace
+
+double particle_work(const Particles& p, const std::vector<double>& work, std::size_t i) {
+  return i < work.size() ? work[i] : p.fixed[i] ? 1.0 : 2.0;
+}
 
 int Bricks::index_along(int a, double v) const {
   const auto& b = bounds[a];
@@ -153,6 +179,60 @@ void place_planes(Bricks& bricks, int a, const std::vector<double>& histogram, d
   }
   if (periodic)
     for (int k = n - 1; k >= 1; --k) planes[k] = std::min(planes[k], planes[k + 1] - min_thickness);
+}
+
+// Sums of small integers and of the work's doubles in a fixed order of bins: the reductions
+// give the same histogram on every process.
+void place_planes_by_work(Bricks& b, const Particles& p, const std::vector<double>& work, double halo, const Reduction& sum,
+                          const Reduction& max) {
+  for (int a : b.cut_axes()) {
+    double lo, hi;
+    if (b.box.periodic[a]) {
+      lo = b.bounds[a].front();
+      hi = b.bounds[a].back();
+    } else {
+      std::vector<double> range{-inf, -inf};  // -min, max
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (!particle_flags::is_ghost(p.fixed[i])) {
+          range[0] = std::max(range[0], -component(p.position(i), a));
+          range[1] = std::max(range[1], component(p.position(i), a));
+        }
+      if (max) max(range);
+      lo = -range[0];
+      hi = range[1];
+      if (!(hi > lo)) continue;
+      hi += 1e-9 * (hi - lo);  // the topmost particle in the last bin
+    }
+    const auto bins = static_cast<std::size_t>(std::clamp(std::ceil((hi - lo) / (0.1 * halo)), 1.0, 1e6));
+    std::vector<double> h = work_histogram(p, work, b, a, lo, hi, bins);
+    if (sum) sum(h);
+    place_planes(b, a, h, lo, hi, halo);
+  }
+}
+
+Bricks first_bricks(int processes, const Particles& p, const Box& box, double halo, const std::array<int, 3>& counts,
+                    bool balance) {
+  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf}, speed{};
+  std::size_t moving = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
+    hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
+    if (p.fixed[i]) continue;
+    speed += Vec3{std::abs(p.vx[i]), std::abs(p.vy[i]), std::abs(p.vz[i])};
+    ++moving;
+  }
+  if (moving > 0) speed = (1.0 / static_cast<double>(moving)) * speed;
+  Bricks b;
+  if (counts == std::array<int, 3>{0, 0, 0}) {
+    b = choose_bricks(processes, box, lo, hi, 2.0 * halo, speed);
+  } else {
+    if (counts[0] * counts[1] * counts[2] != processes)
+      throw std::invalid_argument("the bricks per axis multiply to " + std::to_string(counts[0] * counts[1] * counts[2]) +
+                                  ", not the " + std::to_string(processes) + " processes");
+    b = even_bricks(counts, box, lo, hi);
+  }
+  if (balance) place_planes_by_work(b, p, {}, halo);
+  return b;
 }
 
 }  // namespace centridem::parallel

@@ -4,9 +4,11 @@
 // brick holds a point, which bricks' halos reach it; parallel/domain.hpp does the messages.
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "centridem/core/box.hpp"
+#include "centridem/core/particles.hpp"
 
 namespace centridem::parallel {
 
@@ -61,5 +63,26 @@ Bricks even_bricks(const std::array<int, 3>& count, const Box& box, const Vec3& 
 // work between the quantiles k / count and (k + 1) / count. Planes keep at least
 // `min_thickness` between them.
 void place_planes(Bricks& bricks, int a, const std::vector<double>& histogram, double lo, double hi, double min_thickness);
+
+// The work of particle i of p: work[i], the engine's estimate, if it gave one (Engine::
+// work_estimate); else two for a free particle and one for a fixed one.
+double particle_work(const Particles& p, const std::vector<double>& work, std::size_t i);
+
+// The planes of every cut axis of `bricks` at the quantiles of the work of the particles in
+// `p` that are not ghosts (particle_work), in histograms of bins a tenth of `halo` wide. Where the particles are
+// spread over several processes, `sum` and `max` reduce a vector over them, in place (alike
+// on every process: the same planes everywhere); for a whole system they do nothing.
+using Reduction = std::function<void(std::vector<double>&)>;
+void place_planes_by_work(Bricks& bricks, const Particles& p, const std::vector<double>& work, double halo,
+                          const Reduction& sum = {}, const Reduction& max = {});
+
+// The bricks a split of the whole system `whole` (particles and box; no ghosts) over
+// `processes` starts from: `counts` bricks per axis evenly spaced (all zero: the grid of
+// choose_bricks, bricks at least two halos thick, cuts along the particles' mean motion
+// preferred), then, with `balance`, the planes at the quantiles of the particles' count (two
+// per free particle, one per fixed). `halo` (m): how far ghosts reach, 2 r_max plus a skin.
+// Throws std::invalid_argument if the counts do not multiply to `processes` or no grid fits.
+Bricks first_bricks(int processes, const Particles& whole, const Box& box, double halo, const std::array<int, 3>& counts,
+                    bool balance);
 
 }  // namespace centridem::parallel

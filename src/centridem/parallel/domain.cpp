@@ -23,8 +23,6 @@ constexpr int record_words = 15;
 // A ghost's update: position, velocity, spin.
 constexpr int update_words = 9;
 
-double coordinate(const Particles& p, std::size_t i, int a) { return a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i]; }
-
 void pack(const Particles& p, std::size_t i, std::vector<double>& out) {
   out.insert(out.end(), {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], p.radius[i], p.mass[i],
                          p.inv_mass[i], p.inv_inertia[i], static_cast<double>(p.id[i]), static_cast<double>(p.fixed[i])});
@@ -39,11 +37,6 @@ void append(Particles& p, const double* r, std::uint8_t extra_flags) {
 }
 
 bool owned(const Particles& p, std::size_t i) { return !particle_flags::is_ghost(p.fixed[i]); }
-// The work of particle i: the engine's estimate if it gave one, else two for a free particle
-// and one for a fixed one.
-double work_of(const Particles& p, const std::vector<double>& work, std::size_t i) {
-  return i < work.size() ? work[i] : p.fixed[i] ? 1.0 : 2.0;
-}
 
 // Alltoallv of a vector per destination, flattened: what each process sent here, by source.
 template <class T>
@@ -82,52 +75,14 @@ double largest_radius(const Particles& p) {
   return r;
 }
 
-// The work along axis a of the particles owned here, in bins of equal width over [lo, hi).
-std::vector<double> work_histogram(const Particles& p, const std::vector<double>& work, const Bricks& b, int a, double lo,
-                                   double hi, std::size_t bins) {
-  std::vector<double> h(bins, 0.0);
-  const double L = component(b.box.length(), a);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (!owned(p, i)) continue;
-    double v = coordinate(p, i, a);
-    if (b.box.periodic[a]) {
-      if (v < lo) v += L;
-      if (v >= hi) v -= L;
-    }
-    const double f = (v - lo) / (hi - lo) * static_cast<double>(bins);
-    const auto k = static_cast<std::size_t>(std::clamp(f, 0.0, static_cast<double>(bins - 1)));
-    h[k] += work_of(p, work, i);
-  }
-  return h;
-}
-
-// Planes at the quantiles of the owned particles' work along every cut axis of b, from
-// histograms of bins a tenth of a halo wide, summed over comm (sums of small integers: the
-// same on every process, in any order).
+// Planes at the quantiles of the owned particles' work, reduced over comm.
 void place_all_planes(MPI_Comm comm, const Particles& p, const std::vector<double>& work, Bricks& b, double halo) {
-  for (int a : b.cut_axes()) {
-    double lo, hi;
-    if (b.box.periodic[a]) {
-      lo = b.bounds[a].front();
-      hi = b.bounds[a].back();
-    } else {
-      double range[2] = {-inf, -inf};  // -min, max
-      for (std::size_t i = 0; i < p.size(); ++i)
-        if (owned(p, i)) {
-          range[0] = std::max(range[0], -coordinate(p, i, a));
-          range[1] = std::max(range[1], coordinate(p, i, a));
-        }
-      MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MAX, comm);
-      lo = -range[0];
-      hi = range[1];
-      if (!(hi > lo)) continue;
-      hi += 1e-9 * (hi - lo);  // the topmost particle in the last bin
-    }
-    const auto bins = static_cast<std::size_t>(std::clamp(std::ceil((hi - lo) / (0.1 * halo)), 1.0, 1e6));
-    std::vector<double> h = work_histogram(p, work, b, a, lo, hi, bins);
-    MPI_Allreduce(MPI_IN_PLACE, h.data(), static_cast<int>(h.size()), MPI_DOUBLE, MPI_SUM, comm);
-    place_planes(b, a, h, lo, hi, halo);
-  }
+  const auto reduce = [comm](MPI_Op op) {
+    return [comm, op](std::vector<double>& v) {
+      MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, op, comm);
+    };
+  };
+  place_planes_by_work(b, p, work, halo, reduce(MPI_SUM), reduce(MPI_MAX));
 }
 
 }  // namespace
@@ -138,29 +93,10 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
   MPI_Comm_size(comm_, &size_);
   const Particles& p = whole.particles;
   reach_ = 2.0 * largest_radius(p) + skin_;
-  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf}, speed{};
-  std::size_t moving = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
-    hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
-    if (p.fixed[i]) continue;
-    speed += Vec3{std::abs(p.vx[i]), std::abs(p.vy[i]), std::abs(p.vz[i])};
-    ++moving;
-  }
-  if (moving > 0) speed = (1.0 / static_cast<double>(moving)) * speed;
-  if (options_.counts == std::array<int, 3>{0, 0, 0}) {
-    bricks_ = choose_bricks(size_, whole.box, lo, hi, 2.0 * reach_, speed);
-  } else {
-    if (options_.counts[0] * options_.counts[1] * options_.counts[2] != size_)
-      throw std::invalid_argument("the bricks per axis multiply to " +
-                                  std::to_string(options_.counts[0] * options_.counts[1] * options_.counts[2]) + ", not the " +
-                                  std::to_string(size_) + " processes");
-    bricks_ = even_bricks(options_.counts, whole.box, lo, hi);
-  }
+  // Every process holds the whole (which has no ghosts): the planes need no messages, and
+  // come out the same everywhere.
+  bricks_ = first_bricks(size_, p, whole.box, reach_, options_.counts, options_.balance);
   axes_ = bricks_.cut_axes();
-  // Every process holds the whole (which has no ghosts): the planes from its histograms need
-  // no messages, and come out the same everywhere.
-  if (options_.balance) place_all_planes(MPI_COMM_SELF, p, {}, bricks_, reach_);
 }
 
 Domain::Domain(MPI_Comm comm, io::BinaryReader& in) : comm_(comm) {
@@ -321,7 +257,7 @@ void Domain::migrate(Particles& p, std::vector<contact::HistoryEntry>& history, 
   std::vector<double> own_work;
   for (std::size_t i = 0; i < p.size(); ++i) {
     ghost[i] = !owned(p, i);
-    if (!ghost[i]) own_work.push_back(work_of(p, work, i));
+    if (!ghost[i]) own_work.push_back(particle_work(p, work, i));
   }
   p.erase(ghost);
   if (options_.balance && balance(p, own_work)) ++counts_.rebalances;
@@ -334,7 +270,7 @@ void Domain::migrate(Particles& p, std::vector<contact::HistoryEntry>& history, 
 void Domain::measure_imbalance(const Particles& p, const std::vector<double>& work) {
   double mine = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (owned(p, i)) mine += work_of(p, work, i);
+    if (owned(p, i)) mine += particle_work(p, work, i);
   double most = mine, total = mine;
   MPI_Allreduce(MPI_IN_PLACE, &most, 1, MPI_DOUBLE, MPI_MAX, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
@@ -439,7 +375,7 @@ void Domain::anchor(const Particles& p) {
     anchor_[a].resize(p.size());
     allowance_[a].resize(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const double v = coordinate(p, i, a);
+      const double v = component(p.position(i), a);
       anchor_[a][i] = v;
       allowance_[a][i] = p.fixed[i] ? inf : 0.5 * skin_ + std::max(0.0, bricks_.distance_to_cut(a, v) - reach_);
     }
