@@ -16,16 +16,20 @@ Action add_info_command(CLI::App& cli) {
     fs::path case_file;
     std::vector<std::string> sets;
     bool no_calibration = false;
+    int processes = 1;
   };
   auto o = std::make_shared<Options>();
   auto* info = cli.add_subcommand("info", "derived quantities of a case, and an estimated wall time");
   info->add_option("case", o->case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
   info->add_option("--set", o->sets, "override a key (repeatable)");
   info->add_flag("--no-calibration", o->no_calibration, "skip the short timing run");
+  info->add_option("--processes,-n", o->processes, "also say how a run over this many MPI processes would split")
+      ->check(CLI::Range(1, 1 << 20));
   return [o, info]() -> int {
     if (!*info) return -1;
     const io::Case c = io::load_case(o->case_file, o->sets);
     fmt::print("{}", study::case_info_text(c, !o->no_calibration));
+    if (o->processes > 1) fmt::print("{}", study::split_text(study::preview_split(c, o->processes), c.material.diameter));
     return 0;
   };
 }

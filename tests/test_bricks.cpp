@@ -109,6 +109,21 @@ TEST(Bricks, TheFirstSplitOfAWholeSystem) {
   EXPECT_THROW(first_bricks(11, p, chute_box(), 1.2, {0, 0, 0}, true), std::invalid_argument);
 }
 
+// The same bed cut evenly at y = 6.25, with a halo of 1.2: process 0 owns the base and the
+// free particles up to y = 6.2 (162), process 1 the 138 above; each holds as ghosts the other's
+// 12 free particles within 1.2 of the plane (y = 6.3 to 7.4, and 5.1 to 6.2).
+TEST(Bricks, WhatEachProcessOfASplitHolds) {
+  Particles p;
+  for (int k = 0; k < 100; ++k) p.add({0.2 * k, 0.0, 5.0}, 0.5, 1.0, true);
+  for (int k = 1; k <= 200; ++k)
+    p.add({0.1 * (k % 200), k <= 100 ? 0.1 * k : 10.0 + 0.025 * (k - 100), 5.0}, 0.5, 1.0, false);
+  const SplitCounts n = count_split(first_bricks(2, p, chute_box(), 1.2, {0, 0, 0}, false), p, 1.2);
+  EXPECT_EQ(n.own, (std::vector<std::size_t>{162, 138}));
+  EXPECT_EQ(n.ghosts, (std::vector<std::size_t>{12, 12}));
+  EXPECT_EQ(n.update_bytes, (std::vector<std::size_t>{12 * 72, 12 * 72}));
+  EXPECT_EQ(n.peers, (std::vector<std::size_t>{1, 1}));
+}
+
 // Along x: a and b in contact (1% overlap), c 0.05 d beyond b (inside the shortlist's margin
 // of 0.1 d, out of contact), a base particle e far off; then c a ghost, as a split has it.
 // Each moving particle counts one; an entry and a contact each count half to either of their

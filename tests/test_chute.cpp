@@ -367,6 +367,33 @@ TEST(Memory, TheStudysChuteHoldsUnderOneKilobytePerParticle) {
 #endif
 }
 
+// `centridem info --processes P`: the study's chute (8,000 flowing particles in a 20 d x 10 d
+// box) cut across its depth at P = 2, the bed squeezed to H0, each particle owned once; the
+// ghosts of a halo 2 r_max + skin thick on each side of the plane, about 1.3 d / H0 of the bed;
+// and no grid of 1024 bricks two halos (2.6 d) thick in a bed H0 ~ 35 d deep and 20 d x 10 d
+// across, which 7 x 13 x 3 = 273 would fit at most.
+TEST(CaseInfo, ASplitPreviewCountsEachProcesssParticles) {
+  const io::Case c = io::parse_case("", "split.toml", {});
+  const study::SplitPreview two = study::preview_split(c, 2);
+  EXPECT_TRUE(two.squeezed);
+  EXPECT_EQ(two.bricks.count, (std::array<int, 3>{1, 2, 1}));
+  ASSERT_EQ(two.counts.own.size(), 2u);
+  EXPECT_EQ(two.counts.own[0] + two.counts.own[1], two.particles);
+  const double d = c.material.diameter;
+  EXPECT_NEAR(two.halo / d, 2 * 0.5 * (1 + c.material.polydispersity) + c.run.skin_d, 0.02);
+  const double ghost_share = static_cast<double>(two.counts.ghosts[0] + two.counts.ghosts[1]) / two.particles;
+  EXPECT_GT(ghost_share, 0.05);
+  EXPECT_LT(ghost_share, 0.10);
+  const std::string text = study::split_text(two, d);
+  EXPECT_NE(text.find("1 x 2 x 1"), std::string::npos) << text;
+  EXPECT_NE(text.find("enough particles per process"), std::string::npos) << text;
+  const study::SplitPreview many = study::preview_split(c, 1024);
+  EXPECT_LE(many.most_processes, 7 * 13 * 3);
+  EXPECT_GE(many.most_processes, 4 * 8 * 2);
+  EXPECT_NE(study::split_text(many, d).find("cannot split"), std::string::npos);
+  EXPECT_THROW(study::preview_split(c, 0), std::invalid_argument);
+}
+
 // The steps `run` and `info` estimate: compaction from the free fall of the placement to
 // run.settle_max_time, then a fixed flow and the measurement; none of the compaction when a
 // packing is loaded. And the estimate's durations as a reader takes them.

@@ -203,6 +203,25 @@ TEST(Domain, TheBaseForceAndTheMomentumAreTheWholes) {
 }
 
 // One process with a split is the engine alone, bit for bit.
+// What `centridem info --processes P` says a split holds (parallel::count_split on the first
+// bricks of the whole) is what the split holds at its start, on every process.
+TEST(Domain, HoldsWhatThePreviewCounts) {
+  const Flow& f = flow("Ng");
+  parallel::Domain domain(MPI_COMM_WORLD, f.start, f.skin);
+  System s = domain.local_system(f.start);
+  const parallel::SplitCounts expected = parallel::count_split(domain.bricks(), f.start.particles, domain.halo());
+  const int rank = this_process();
+  EXPECT_EQ(s.particles.size() - domain.ghost_count(), expected.own[rank]);
+  EXPECT_EQ(domain.ghost_count(), expected.ghosts[rank]);
+  std::size_t free_ghosts = 0;
+  for (std::size_t i = 0; i < s.particles.size(); ++i) free_ghosts += s.particles.fixed[i] == particle_flags::ghost;
+  EXPECT_EQ(9 * sizeof(double) * free_ghosts, expected.update_bytes[rank]);
+  const parallel::Bricks first =
+      parallel::first_bricks(process_count(), f.start.particles, f.start.box, domain.halo(), {0, 0, 0}, true);
+  EXPECT_EQ(first.count, domain.bricks().count);
+  EXPECT_EQ(first.bounds, domain.bricks().bounds);
+}
+
 TEST(Domain, OneProcessIsTheEngineAlone) {
   const Flow& f = flow("centrifugal+coriolis");
   MPI_Comm self = MPI_COMM_SELF;

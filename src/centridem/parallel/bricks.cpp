@@ -235,4 +235,26 @@ Bricks first_bricks(int processes, const Particles& p, const Box& box, double ha
   return b;
 }
 
+SplitCounts count_split(const Bricks& b, const Particles& p, double halo) {
+  const auto n = static_cast<std::size_t>(b.size());
+  SplitCounts c{std::vector<std::size_t>(n), std::vector<std::size_t>(n), std::vector<std::size_t>(n),
+                std::vector<std::size_t>(n)};
+  std::vector<std::vector<char>> linked(n, std::vector<char>(n, 0));
+  std::vector<int> reaching;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int owner = b.owner(p.position(i));
+    ++c.own[owner];
+    reaching.clear();
+    b.ranks_reaching(p.position(i), halo, owner, reaching);
+    for (const int r : reaching) {
+      ++c.ghosts[r];
+      if (!p.fixed[i]) c.update_bytes[r] += 9 * sizeof(double);
+      linked[r][owner] = 1;
+    }
+  }
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t q = 0; q < n; ++q) c.peers[r] += linked[r][q];
+  return c;
+}
+
 }  // namespace centridem::parallel

@@ -85,4 +85,13 @@ void place_planes_by_work(Bricks& bricks, const Particles& p, const std::vector<
 Bricks first_bricks(int processes, const Particles& whole, const Box& box, double halo, const std::array<int, 3>& counts,
                     bool balance);
 
+// What each process of a split of the whole system `whole` by `bricks` holds: the particles
+// it owns, its ghosts (the others' particles within `halo` of its brick), the bytes of their
+// update each step (position, velocity and spin of each free ghost) and the processes it
+// receives them from.
+struct SplitCounts {
+  std::vector<std::size_t> own, ghosts, update_bytes, peers;  // per rank
+};
+SplitCounts count_split(const Bricks& bricks, const Particles& whole, double halo);
+
 }  // namespace centridem::parallel

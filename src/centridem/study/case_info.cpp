@@ -11,6 +11,7 @@
 
 #include "centridem/contact/contact_law.hpp"
 #include "centridem/core/constants.hpp"
+#include "centridem/parallel/bricks.hpp"
 #include "centridem/scenario/apparatus.hpp"
 #include "centridem/scenario/chute.hpp"
 #include "centridem/scenario/column_collapse.hpp"
@@ -33,6 +34,16 @@ double memory_per_particle_bytes(double list_entries, int threads) {
 namespace {
 
 bool finite_experiment(const io::Case& c) { return c.run.experiment != "chute"; }
+
+constexpr double settled_fraction_guess = 0.6;
+
+// The chute's settled height: the flowing volume at the solid fraction guessed (measured at
+// run time).
+double settled_height_estimate(const io::Case& c) {
+  const double d = c.material.diameter, p = c.material.polydispersity;
+  const double volume = c.domain.flowing_particles * std::numbers::pi / 6 * d * d * d * (1 + p * p);
+  return volume / (settled_fraction_guess * c.domain.length_x_d * d * c.domain.length_z_d * d);
+}
 
 // The finite experiments' settling: from the free fall of their placement to run.settle_max_time.
 double settle_free_fall(const io::Case& c) {
@@ -200,16 +211,95 @@ std::string finite_experiment_text(const io::Case& c, bool calibrate) {
 
 }  // namespace
 
+SplitPreview preview_split(const io::Case& c, int processes) {
+  if (processes < 1) throw std::invalid_argument("a split needs at least one process");
+  System sys = built_sample(c);
+  Particles& p = sys.particles;
+  SplitPreview v;
+  v.processes = processes;
+  if (!finite_experiment(c)) {
+    // The loose placement squeezed down to the bed's estimated height.
+    const auto layout = scenario::chute_layout(c);
+    const double squeeze = settled_height_estimate(c) / (layout.fill_top - layout.base_top);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (!p.fixed[i] && p.y[i] > layout.base_top) p.y[i] = layout.base_top + squeeze * (p.y[i] - layout.base_top);
+    v.squeezed = true;
+  }
+  double largest_radius = 0;
+  for (double r : p.radius) largest_radius = std::max(largest_radius, r);
+  v.halo = 2 * largest_radius + c.run.skin_d * c.material.diameter;
+  v.particles = p.size();
+  if (p.size() == 0) return v;
+  try {
+    v.bricks = parallel::first_bricks(processes, p, sys.box, v.halo, {0, 0, 0}, true);
+  } catch (const std::invalid_argument&) {
+    // The most that fit, fewer than asked: whether a grid fits depends on the extent alone.
+    Vec3 lo = p.position(0), hi = lo;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
+      hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
+    }
+    for (v.most_processes = processes - 1; v.most_processes > 1; --v.most_processes) {
+      try {
+        parallel::choose_bricks(v.most_processes, sys.box, lo, hi, 2 * v.halo);
+        break;
+      } catch (const std::invalid_argument&) {
+      }
+    }
+    return v;
+  }
+  v.most_processes = processes;
+  v.counts = parallel::count_split(v.bricks, p, v.halo);
+  return v;
+}
+
+std::string split_text(const SplitPreview& v, double diameter) {
+  std::string s = fmt::format("split over {} processes (mpirun -np {}; the placed sample{})\n", v.processes, v.processes,
+                              v.squeezed ? " squeezed to H0" : "");
+  if (v.particles == 0) return s + "  nothing to split    the sample starts empty: the split is made as particles come in\n";
+  if (v.most_processes < v.processes)
+    return s + fmt::format("  cannot split        no grid of {} bricks at least two halos ({:.1f} d) thick: {} processes at most\n",
+                           v.processes, 2 * v.halo / diameter, v.most_processes);
+  const auto& b = v.bricks;
+  std::string planes;
+  for (int a : b.cut_axes()) {
+    std::string at;
+    for (int k = 1; k < b.count[a] + (b.box.periodic[a] ? 1 : 0); ++k)
+      at += fmt::format("{}{:.1f}", at.empty() ? "" : ", ", (b.bounds[a][k] - component(b.box.lo, a)) / diameter);
+    planes += fmt::format("{}{} at {} d", planes.empty() ? "" : "; ", "xyz"[a], at);
+  }
+  const parallel::SplitCounts& n = v.counts;
+  const auto [own_min, own_max] = std::minmax_element(n.own.begin(), n.own.end());
+  const auto [ghost_min, ghost_max] = std::minmax_element(n.ghosts.begin(), n.ghosts.end());
+  double ghosts = 0;
+  for (const std::size_t g : n.ghosts) ghosts += static_cast<double>(g);
+  const double ghost_share = ghosts / static_cast<double>(v.particles);
+  const double bytes = memory_per_particle_bytes(4.5, 1);
+  s += fmt::format("  bricks              {} x {} x {}, planes {} (at the quantiles of the particles)\n", b.count[0],
+                   b.count[1], b.count[2], planes.empty() ? "none" : planes);
+  s += fmt::format("  per process         {} to {} particles, {} to {} ghosts within {:.2f} d ({:.1f}% of the particles)\n",
+                   *own_min, *own_max, *ghost_min, *ghost_max, v.halo / diameter, 100 * ghost_share);
+  s += fmt::format("  ghosts' update      {} to {} messages per step, {:.1f} kB at most\n",
+                   *std::min_element(n.peers.begin(), n.peers.end()), *std::max_element(n.peers.begin(), n.peers.end()),
+                   static_cast<double>(*std::max_element(n.update_bytes.begin(), n.update_bytes.end())) / 1e3);
+  s += fmt::format("  memory              {:.1f} MB at most per process in the engine's arrays ({:.0f} bytes per particle "
+                   "or ghost, 1 thread); process 0 also holds the whole\n",
+                   static_cast<double>(*own_max + *ghost_max) * bytes / 1e6, bytes);
+  // docs/performance.md, "Past this machine": below about 2,000 particles per process, or with
+  // ghosts near half of them, the split's exchanges take much of each step.
+  const bool too_few = *own_min < 2000 || static_cast<double>(*ghost_max) > 0.5 * static_cast<double>(*own_min);
+  s += too_few ? fmt::format("  verdict             too few particles per process for the split to pay (under about 2,000, or "
+                             "ghosts over half of them): fewer processes may run as fast\n")
+               : fmt::format("  verdict             enough particles per process for the split to pay\n");
+  return s;
+}
+
 std::string case_info_text(const io::Case& c, bool calibrate) {
   if (finite_experiment(c)) return finite_experiment_text(c, calibrate);
-  const auto& m = c.material;
-  const double d = m.diameter, p = m.polydispersity;
+  const double d = c.material.diameter;
   const auto layout = scenario::chute_layout(c);
-  // Estimated settled height: the flowing volume at phi = 0.6 (measured at run time).
-  const double Lx = c.domain.length_x_d * d, Lz = c.domain.length_z_d * d;
-  const double volume = c.domain.flowing_particles * std::numbers::pi / 6 * d * d * d * (1 + p * p);
-  const double phi_guess = 0.6;
-  const double H0 = volume / (phi_guess * Lx * Lz);
+  const double phi_guess = settled_fraction_guess;
+  const double H0 = settled_height_estimate(c);
   const double slope = scenario::slope_radians(c);
   theory::FlowParams fp{H0, d, phi_guess, slope, c.field.N * standard_gravity, 0.0, c.field.sense};
   const bool rotating = c.field.scenario != Scenario::ng;

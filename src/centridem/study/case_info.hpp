@@ -2,6 +2,7 @@
 // What a user checks before a long run (`centridem info`): derived material and time-step
 // figures, the field, theory scales, the cost in steps and memory, and a timed estimate.
 #include <string>
+#include "centridem/parallel/bricks.hpp"
 
 #include "centridem/io/case.hpp"
 
@@ -35,5 +36,21 @@ WallTimeEstimate estimate_wall_time(const io::Case&);
 std::string duration_text(double seconds);
 
 std::string case_info_text(const io::Case&, bool calibrate);
+
+// How a run of the case would split over `processes` (mpirun -np P): the split's first bricks
+// (parallel::first_bricks) of the freshly placed sample, a chute's squeezed down to its
+// estimated settled height H0 (the flow starts from the compacted bed), and what each process
+// would hold (parallel::count_split).
+struct SplitPreview {
+  int processes = 1;
+  int most_processes = 1;  // the most the sample can be cut into, if fewer than `processes`
+  bool squeezed = false;   // a chute's placement, at H0
+  double halo = 0;         // m: 2 r_max + skin
+  std::size_t particles = 0;
+  parallel::Bricks bricks;
+  parallel::SplitCounts counts;
+};
+SplitPreview preview_split(const io::Case&, int processes);
+std::string split_text(const SplitPreview&, double diameter);
 
 }  // namespace centridem::study
