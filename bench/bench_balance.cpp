@@ -34,6 +34,7 @@
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/parallel/domain.hpp"
+#include "centridem/parallel/mpi_start.hpp"
 #include "centridem/scenario/column_collapse.hpp"
 
 namespace {
@@ -147,7 +148,7 @@ double run_split(const io::Case& c, const System& start, long long steps, int ch
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  parallel::start_mpi(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   int status = 0;

@@ -36,6 +36,7 @@
 #include "centridem/engine/engine.hpp"
 #include "centridem/io/case.hpp"
 #include "centridem/parallel/domain.hpp"
+#include "centridem/parallel/mpi_start.hpp"
 #include "centridem/scenario/chute.hpp"
 
 namespace {
@@ -78,7 +79,7 @@ double total(double v) {
 
 int main(int argc, char** argv) {
   using namespace centridem;
-  MPI_Init(&argc, &argv);
+  parallel::start_mpi(&argc, &argv);
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);

@@ -20,6 +20,7 @@
 #include "centridem/io/case.hpp"
 #include "centridem/io/checkpoint.hpp"
 #include "centridem/parallel/domain.hpp"
+#include "centridem/parallel/mpi_start.hpp"
 #include "centridem/parallel/split_engine.hpp"
 #include "centridem/scenario/chute.hpp"
 #include "centridem/scenario/column_collapse.hpp"
@@ -472,7 +473,7 @@ TEST(Domain, AChuteRunStoppedAndResumedEndsOnTheSameBits) {
 }  // namespace centridem
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  centridem::parallel::start_mpi(&argc, &argv);
   centridem::parallel::split_world();  // collective the first time
   ::testing::InitGoogleTest(&argc, argv);
   // Only process 0 reports; every process runs every test (they are collective).

@@ -11,6 +11,8 @@
 #include <mpi.h>
 
 #include <deque>
+
+#include "centridem/parallel/mpi_start.hpp"
 #endif
 
 namespace centridem::sweep {
@@ -72,9 +74,7 @@ int world_size() {
 }  // namespace
 
 MpiWorld mpi_init() {
-  int initialised = 0;
-  MPI_Initialized(&initialised);
-  if (!initialised) MPI_Init(nullptr, nullptr);
+  parallel::start_mpi(nullptr, nullptr);
   MpiWorld w;
   MPI_Comm_rank(MPI_COMM_WORLD, &w.rank);
   MPI_Comm_size(MPI_COMM_WORLD, &w.size);
