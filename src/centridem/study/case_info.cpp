@@ -264,7 +264,8 @@ std::string split_text(const SplitPreview& v, double diameter) {
   std::string planes;
   for (int a : b.cut_axes()) {
     std::string at;
-    for (int k = 1; k < b.count[a] + (b.box.periodic[a] ? 1 : 0); ++k)
+    // A periodic axis has as many planes as bricks, from bounds[0]; a bounded one the inner ones.
+    for (int k = b.box.periodic[a] ? 0 : 1; k < b.count[a]; ++k)
       at += fmt::format("{}{:.1f}", at.empty() ? "" : ", ", (b.bounds[a][k] - component(b.box.lo, a)) / diameter);
     planes += fmt::format("{}{} at {} d", planes.empty() ? "" : "; ", "xyz"[a], at);
   }
@@ -288,9 +289,9 @@ std::string split_text(const SplitPreview& v, double diameter) {
   // docs/performance.md, "Past this machine": below about 2,000 particles per process, or with
   // ghosts near half of them, the split's exchanges take much of each step.
   const bool too_few = *own_min < 2000 || static_cast<double>(*ghost_max) > 0.5 * static_cast<double>(*own_min);
-  s += too_few ? fmt::format("  verdict             too few particles per process for the split to pay (under about 2,000, or "
-                             "ghosts over half of them): fewer processes may run as fast\n")
-               : fmt::format("  verdict             enough particles per process for the split to pay\n");
+  s += too_few ? "  verdict             too few particles per process for the split to pay (under about 2,000, or "
+                 "ghosts over half of them): fewer processes may run as fast\n"
+               : "  verdict             enough particles per process for the split to pay\n";
   return s;
 }
 
