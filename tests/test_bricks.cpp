@@ -90,15 +90,20 @@ TEST(Bricks, PlanesSplitTheWorkEvenly) {
 }
 
 // A bed in the chute's box over a fixed base of 100 particles at y = 0: 100 free particles
-// 0.1 apart from y = 0.1 to 10, then 100 more, 0.025 apart, up to 12.5. Two bricks across y,
-// the plane at the quantile of the count (two per free particle, one per fixed): of 500 in
-// all, 250 lie up to the 75th free particle, at y = 7.5; evenly spaced, the plane would halve
-// the extent, at 6.25.
-TEST(Bricks, TheFirstSplitOfAWholeSystem) {
+// 0.1 apart from y = 0.1 to 10, then 100 more, 0.025 apart, up to 12.5.
+Particles layered_bed() {
   Particles p;
   for (int k = 0; k < 100; ++k) p.add({0.2 * k, 0.0, 5.0}, 0.5, 1.0, true);
   for (int k = 1; k <= 200; ++k)
     p.add({0.1 * (k % 200), k <= 100 ? 0.1 * k : 10.0 + 0.025 * (k - 100), 5.0}, 0.5, 1.0, false);
+  return p;
+}
+
+// Two bricks across the layered bed, the plane at the quantile of the count (two per free
+// particle, one per fixed): of 500 in all, 250 lie up to the 75th free particle, at y = 7.5;
+// evenly spaced, the plane would halve the extent, at 6.25.
+TEST(Bricks, TheFirstSplitOfAWholeSystem) {
+  const Particles p = layered_bed();
   const Bricks b = first_bricks(2, p, chute_box(), 1.2, {0, 0, 0}, true);
   EXPECT_EQ(b.count, (std::array<int, 3>{1, 2, 1}));
   EXPECT_NEAR(b.bounds[1][1], 7.5, 0.15);  // within one of the histogram's bins, 0.12 wide
@@ -109,14 +114,11 @@ TEST(Bricks, TheFirstSplitOfAWholeSystem) {
   EXPECT_THROW(first_bricks(11, p, chute_box(), 1.2, {0, 0, 0}, true), std::invalid_argument);
 }
 
-// The same bed cut evenly at y = 6.25, with a halo of 1.2: process 0 owns the base and the
-// free particles up to y = 6.2 (162), process 1 the 138 above; each holds as ghosts the other's
-// 12 free particles within 1.2 of the plane (y = 6.3 to 7.4, and 5.1 to 6.2).
+// The layered bed cut evenly at y = 6.25, with a halo of 1.2: process 0 owns the base and
+// the free particles up to y = 6.2 (162), process 1 the 138 above; each holds as ghosts the
+// other's 12 free particles within 1.2 of the plane (y = 6.3 to 7.4, and 5.1 to 6.2).
 TEST(Bricks, WhatEachProcessOfASplitHolds) {
-  Particles p;
-  for (int k = 0; k < 100; ++k) p.add({0.2 * k, 0.0, 5.0}, 0.5, 1.0, true);
-  for (int k = 1; k <= 200; ++k)
-    p.add({0.1 * (k % 200), k <= 100 ? 0.1 * k : 10.0 + 0.025 * (k - 100), 5.0}, 0.5, 1.0, false);
+  const Particles p = layered_bed();
   const SplitCounts n = count_split(first_bricks(2, p, chute_box(), 1.2, {0, 0, 0}, false), p, 1.2);
   EXPECT_EQ(n.own, (std::vector<std::size_t>{162, 138}));
   EXPECT_EQ(n.ghosts, (std::vector<std::size_t>{12, 12}));

@@ -203,7 +203,6 @@ TEST(Domain, TheBaseForceAndTheMomentumAreTheWholes) {
   EXPECT_LT(norm(momentum - reference), 1e-9 * norm(reference));
 }
 
-// One process with a split is the engine alone, bit for bit.
 // What `centridem info --processes P` says a split holds (parallel::count_split on the first
 // bricks of the whole) is what the split holds at its start, on every process.
 TEST(Domain, HoldsWhatThePreviewCounts) {
@@ -223,6 +222,7 @@ TEST(Domain, HoldsWhatThePreviewCounts) {
   EXPECT_EQ(first.bounds, domain.bricks().bounds);
 }
 
+// One process with a split is the engine alone, bit for bit.
 TEST(Domain, OneProcessIsTheEngineAlone) {
   const Flow& f = flow("centrifugal+coriolis");
   MPI_Comm self = MPI_COMM_SELF;

@@ -33,7 +33,31 @@ std::vector<double> work_histogram(const Particles& p, const std::vector<double>
   return h;
 }
 
+// The particles' extent (m) and their mean |v| along each axis over the free ones (m/s).
+struct Extent {
+  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf}, speed{};
+};
+Extent extent_of(const Particles& p) {
+  Extent e;
+  std::size_t moving = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    e.lo = {std::min(e.lo.x, p.x[i]), std::min(e.lo.y, p.y[i]), std::min(e.lo.z, p.z[i])};
+    e.hi = {std::max(e.hi.x, p.x[i]), std::max(e.hi.y, p.y[i]), std::max(e.hi.z, p.z[i])};
+    if (p.fixed[i]) continue;
+    e.speed += Vec3{std::abs(p.vx[i]), std::abs(p.vy[i]), std::abs(p.vz[i])};
+    ++moving;
+  }
+  if (moving > 0) e.speed = (1.0 / static_cast<double>(moving)) * e.speed;
+  return e;
+}
+
 }  // namespace
+
+double halo_reach(const Particles& p, double skin) {
+  double r = 0.0;
+  for (double v : p.radius) r = std::max(r, v);
+  return 2.0 * r + skin;
+}
 
 double particle_work(const Particles& p, const std::vector<double>& work, std::size_t i) {
   return i < work.size() ? work[i] : p.fixed[i] ? 1.0 : 2.0;
@@ -212,27 +236,30 @@ void place_planes_by_work(Bricks& b, const Particles& p, const std::vector<doubl
 
 Bricks first_bricks(int processes, const Particles& p, const Box& box, double halo, const std::array<int, 3>& counts,
                     bool balance) {
-  Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf}, speed{};
-  std::size_t moving = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
-    hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
-    if (p.fixed[i]) continue;
-    speed += Vec3{std::abs(p.vx[i]), std::abs(p.vy[i]), std::abs(p.vz[i])};
-    ++moving;
-  }
-  if (moving > 0) speed = (1.0 / static_cast<double>(moving)) * speed;
+  const Extent e = extent_of(p);
   Bricks b;
   if (counts == std::array<int, 3>{0, 0, 0}) {
-    b = choose_bricks(processes, box, lo, hi, 2.0 * halo, speed);
+    b = choose_bricks(processes, box, e.lo, e.hi, 2.0 * halo, e.speed);
   } else {
     if (counts[0] * counts[1] * counts[2] != processes)
       throw std::invalid_argument("the bricks per axis multiply to " + std::to_string(counts[0] * counts[1] * counts[2]) +
                                   ", not the " + std::to_string(processes) + " processes");
-    b = even_bricks(counts, box, lo, hi);
+    b = even_bricks(counts, box, e.lo, e.hi);
   }
   if (balance) place_planes_by_work(b, p, {}, halo);
   return b;
+}
+
+int most_bricks(int processes, const Particles& p, const Box& box, double halo) {
+  const Extent e = extent_of(p);
+  for (int n = processes; n > 1; --n) {
+    try {
+      choose_bricks(n, box, e.lo, e.hi, 2.0 * halo);
+      return n;
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  return 1;
 }
 
 SplitCounts count_split(const Bricks& b, const Particles& p, double halo) {
@@ -248,7 +275,7 @@ SplitCounts count_split(const Bricks& b, const Particles& p, double halo) {
     b.ranks_reaching(p.position(i), halo, owner, reaching);
     for (const int r : reaching) {
       ++c.ghosts[r];
-      if (!p.fixed[i]) c.update_bytes[r] += 9 * sizeof(double);
+      if (!p.fixed[i]) c.update_bytes[r] += ghost_update_words * sizeof(double);
       linked[r][owner] = 1;
     }
   }

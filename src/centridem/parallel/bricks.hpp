@@ -64,14 +64,22 @@ Bricks even_bricks(const std::array<int, 3>& count, const Box& box, const Vec3& 
 // `min_thickness` between them.
 void place_planes(Bricks& bricks, int a, const std::vector<double>& histogram, double lo, double hi, double min_thickness);
 
+// How far a split's ghosts reach from a brick (m): the contact reach 2 r_max of the
+// particles p, plus `skin`.
+double halo_reach(const Particles& p, double skin);
+
+// The doubles of a ghost's update each step: its position, velocity and spin.
+inline constexpr int ghost_update_words = 9;
+
 // The work of particle i of p: work[i], the engine's estimate, if it gave one (Engine::
 // work_estimate); else two for a free particle and one for a fixed one.
 double particle_work(const Particles& p, const std::vector<double>& work, std::size_t i);
 
 // The planes of every cut axis of `bricks` at the quantiles of the work of the particles in
-// `p` that are not ghosts (particle_work), in histograms of bins a tenth of `halo` wide. Where the particles are
-// spread over several processes, `sum` and `max` reduce a vector over them, in place (alike
-// on every process: the same planes everywhere); for a whole system they do nothing.
+// `p` that are not ghosts (particle_work), in histograms of bins a tenth of `halo` wide.
+// Where the particles are spread over several processes, `sum` and `max` reduce a vector over
+// them, in place (alike on every process: the same planes everywhere); for a whole system
+// they do nothing.
 using Reduction = std::function<void(std::vector<double>&)>;
 void place_planes_by_work(Bricks& bricks, const Particles& p, const std::vector<double>& work, double halo,
                           const Reduction& sum = {}, const Reduction& max = {});
@@ -85,10 +93,14 @@ void place_planes_by_work(Bricks& bricks, const Particles& p, const std::vector<
 Bricks first_bricks(int processes, const Particles& whole, const Box& box, double halo, const std::array<int, 3>& counts,
                     bool balance);
 
+// The most processes, up to `processes`, whose grid of bricks at least two halos thick fits
+// the whole system (choose_bricks); 1 if none of two or more does.
+int most_bricks(int processes, const Particles& whole, const Box& box, double halo);
+
 // What each process of a split of the whole system `whole` by `bricks` holds: the particles
 // it owns, its ghosts (the others' particles within `halo` of its brick), the bytes of their
-// update each step (position, velocity and spin of each free ghost) and the processes it
-// receives them from.
+// update each step (ghost_update_words doubles per free ghost) and the processes it receives
+// them from.
 struct SplitCounts {
   std::vector<std::size_t> own, ghosts, update_bytes, peers;  // per rank
 };

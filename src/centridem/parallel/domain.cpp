@@ -20,8 +20,6 @@ constexpr int ghost_tag = 29;
 // A particle on the wire: position, velocity, spin, radius, mass, inverse mass and inertia,
 // id and flags (both exact in a double).
 constexpr int record_words = 15;
-// A ghost's update: position, velocity, spin.
-constexpr int update_words = 9;
 
 void pack(const Particles& p, std::size_t i, std::vector<double>& out) {
   out.insert(out.end(), {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], p.radius[i], p.mass[i],
@@ -69,12 +67,6 @@ std::vector<std::vector<T>> all_to_all(MPI_Comm comm, const std::vector<std::vec
   return by_source;
 }
 
-double largest_radius(const Particles& p) {
-  double r = 0.0;
-  for (double v : p.radius) r = std::max(r, v);
-  return r;
-}
-
 // Planes at the quantiles of the owned particles' work, reduced over comm.
 void place_all_planes(MPI_Comm comm, const Particles& p, const std::vector<double>& work, Bricks& b, double halo) {
   const auto reduce = [comm](MPI_Op op) {
@@ -92,7 +84,7 @@ Domain::Domain(MPI_Comm comm, const System& whole, double skin, DomainOptions op
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   const Particles& p = whole.particles;
-  reach_ = 2.0 * largest_radius(p) + skin_;
+  reach_ = halo_reach(p, skin_);
   // Every process holds the whole (which has no ghosts): the planes need no messages, and
   // come out the same everywhere.
   bricks_ = first_bricks(size_, p, whole.box, reach_, options_.counts, options_.balance);
@@ -169,14 +161,14 @@ void Domain::post_ghost_update(const Particles& p) {
   const std::size_t peers = peers_.size();
   requests_.clear();
   for (std::size_t k = 0; k < peers; ++k) {
-    receive_buffer_[k].resize(receive_index_[k].size() * update_words);
+    receive_buffer_[k].resize(receive_index_[k].size() * ghost_update_words);
     if (!receive_index_[k].empty())
       MPI_Irecv(receive_buffer_[k].data(), static_cast<int>(receive_buffer_[k].size()), MPI_DOUBLE, peers_[k], ghost_tag, comm_,
                 &requests_.emplace_back());
   }
   for (std::size_t k = 0; k < peers; ++k) {
     std::vector<double>& out = send_buffer_[k];
-    out.resize(send_index_[k].size() * update_words);
+    out.resize(send_index_[k].size() * ghost_update_words);
     double* o = out.data();
     for (const std::uint32_t i : send_index_[k]) {
       *o++ = p.x[i]; *o++ = p.y[i]; *o++ = p.z[i];
@@ -198,7 +190,7 @@ void Domain::take_ghost_update(Particles& p) const {
       p.x[i] = in[0]; p.y[i] = in[1]; p.z[i] = in[2];
       p.vx[i] = in[3]; p.vy[i] = in[4]; p.vz[i] = in[5];
       p.wx[i] = in[6]; p.wy[i] = in[7]; p.wz[i] = in[8];
-      in += update_words;
+      in += ghost_update_words;
     }
   }
 }

@@ -225,30 +225,12 @@ SplitPreview preview_split(const io::Case& c, int processes) {
       if (!p.fixed[i] && p.y[i] > layout.base_top) p.y[i] = layout.base_top + squeeze * (p.y[i] - layout.base_top);
     v.squeezed = true;
   }
-  double largest_radius = 0;
-  for (double r : p.radius) largest_radius = std::max(largest_radius, r);
-  v.halo = 2 * largest_radius + c.run.skin_d * c.material.diameter;
+  v.halo = parallel::halo_reach(p, c.run.skin_d * c.material.diameter);
   v.particles = p.size();
   if (p.size() == 0) return v;
-  try {
-    v.bricks = parallel::first_bricks(processes, p, sys.box, v.halo, {0, 0, 0}, true);
-  } catch (const std::invalid_argument&) {
-    // The most that fit, fewer than asked: whether a grid fits depends on the extent alone.
-    Vec3 lo = p.position(0), hi = lo;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      lo = {std::min(lo.x, p.x[i]), std::min(lo.y, p.y[i]), std::min(lo.z, p.z[i])};
-      hi = {std::max(hi.x, p.x[i]), std::max(hi.y, p.y[i]), std::max(hi.z, p.z[i])};
-    }
-    for (v.most_processes = processes - 1; v.most_processes > 1; --v.most_processes) {
-      try {
-        parallel::choose_bricks(v.most_processes, sys.box, lo, hi, 2 * v.halo);
-        break;
-      } catch (const std::invalid_argument&) {
-      }
-    }
-    return v;
-  }
-  v.most_processes = processes;
+  v.most_processes = parallel::most_bricks(processes, p, sys.box, v.halo);
+  if (v.most_processes < processes) return v;
+  v.bricks = parallel::first_bricks(processes, p, sys.box, v.halo, {0, 0, 0}, true);
   v.counts = parallel::count_split(v.bricks, p, v.halo);
   return v;
 }

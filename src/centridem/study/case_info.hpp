@@ -2,9 +2,9 @@
 // What a user checks before a long run (`centridem info`): derived material and time-step
 // figures, the field, theory scales, the cost in steps and memory, and a timed estimate.
 #include <string>
-#include "centridem/parallel/bricks.hpp"
 
 #include "centridem/io/case.hpp"
+#include "centridem/parallel/bricks.hpp"
 
 namespace centridem::study {
 
