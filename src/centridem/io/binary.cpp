@@ -51,7 +51,16 @@ void write_bytes_atomic(const std::filesystem::path& file, const char* data, std
     std::filesystem::remove(tmp);
     throw std::runtime_error("cannot flush " + file.string() + ": " + why + "; the previous file is kept");
   }
-  if (keep_previous && std::filesystem::exists(file)) std::filesystem::rename(file, file.string() + ".prev");
+  if (keep_previous && std::filesystem::exists(file)) {
+    // The old file becomes file.prev by a second name (a copy where the filesystem has no hard
+    // links), not by a rename: then `file` is never missing, wherever a kill strikes.
+    const std::filesystem::path previous = file.string() + ".prev", named = previous.string() + ".tmp";
+    std::error_code linked;
+    std::filesystem::remove(named);
+    std::filesystem::create_hard_link(file, named, linked);
+    if (linked) std::filesystem::copy_file(file, named, std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::rename(named, previous);
+  }
   std::filesystem::rename(tmp, file);
 }
 

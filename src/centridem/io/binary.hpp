@@ -18,7 +18,8 @@ namespace centridem::io {
 std::uint64_t fnv1a(const void* data, std::size_t size);
 
 // Writes size bytes to `file` atomically: a temporary file beside it, written in full and
-// synced, then renamed over it (the old one renamed to file.prev first when keep_previous).
+// synced, then renamed over it (with keep_previous, the old one first also named file.prev:
+// `file` exists at every moment, so a process killed while writing leaves a file to go on from).
 // On any failure (a full disk, say) the temporary is removed, the old file left as it was,
 // and std::runtime_error says what happened.
 void write_bytes_atomic(const std::filesystem::path& file, const char* data, std::size_t size, bool keep_previous);
